@@ -1,0 +1,41 @@
+# Two commands matter: `make demo` and `make test`. Both create .venv on first use.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+OUT ?= results/demo
+
+.PHONY: setup demo test test-slow lint format bench clean
+
+$(STAMP): pyproject.toml
+	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "dressing_sim needs Python >= 3.10; found " + sys.version.split()[0])'
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	@touch $(STAMP)
+
+setup: $(STAMP)
+
+demo: setup
+	$(VENV)/bin/dressing-sim synthetic --out $(OUT)
+
+lint: setup
+	$(VENV)/bin/ruff check dressing_sim tests experiments
+	$(VENV)/bin/ruff format --check dressing_sim tests experiments
+	$(VENV)/bin/mypy
+
+test: lint
+	$(PY) -m pytest -m "not slow"
+
+test-slow: setup
+	$(PY) -m pytest -m slow
+
+format: setup
+	$(VENV)/bin/ruff format dressing_sim tests experiments
+	$(VENV)/bin/ruff check --fix dressing_sim tests experiments
+
+bench: setup
+	$(VENV)/bin/dressing-sim bench synthetic
+
+clean:
+	rm -rf $(VENV) results .pytest_cache .mypy_cache .ruff_cache

@@ -1,0 +1,129 @@
+"""The ``dressing-sim`` command line."""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated, Union
+
+import tyro
+
+from dressing_sim.errors import ConfigError, DressingSimError
+from dressing_sim.synthetic.benchmark import SyntheticConfig
+
+
+@dataclass(frozen=True, kw_only=True)
+class Synthetic:
+    """Run the synthetic benchmark (paper Section V-A, Table I)."""
+
+    config: tyro.conf.OmitArgPrefixes[SyntheticConfig] = field(default_factory=SyntheticConfig)
+    out: Path = Path("results/synthetic")
+    """Output folder (created if missing)."""
+    figures: bool = True
+    """Write the Fig. 2-like iteration plot and the distributions plot."""
+
+    def run(self) -> int:
+        from dressing_sim.synthetic.runner import run_synthetic
+
+        result = run_synthetic(self.config, self.out, figures=self.figures)
+        print(result["table"], end="")
+        print(f"wrote {self.out}/results.json, table1.md, config.json and figures")
+        return 0
+
+
+@dataclass(frozen=True, kw_only=True)
+class Dataset:
+    """Write generated synthetic pairs to a dataset file (the documented JSON format)."""
+
+    out: Path
+    """File to write."""
+    seed: int = 0
+    """Seed of the generator."""
+    pairs: int = 100
+    """Number of pairs."""
+
+    def run(self) -> int:
+        from dressing_sim.synthetic.dataset import (
+            GeneratorConfig,
+            generate_pairs,
+            generator_meta,
+            save_pairs,
+        )
+
+        if self.out.parent and not self.out.parent.exists():
+            raise ConfigError("out", f"folder {str(self.out.parent)!r} does not exist")
+        config = GeneratorConfig()
+        pairs = generate_pairs(self.pairs, self.seed, config)
+        meta = {
+            **generator_meta(self.seed, self.pairs, config),
+            "regenerate": f"dressing-sim dataset --seed {self.seed} --pairs {self.pairs} "
+            f"--out {self.out.name}",
+        }
+        try:
+            save_pairs(self.out, pairs, meta)
+        except OSError as err:
+            raise ConfigError("out", f"cannot write {str(self.out)!r}: {err.strerror}") from None
+        print(f"wrote {len(pairs)} pairs to {self.out}")
+        return 0
+
+
+@dataclass(frozen=True, kw_only=True)
+class BenchSynthetic:
+    """Time the full synthetic Table I (all methods x all pairs)."""
+
+    repeats: int = 3
+    """Number of timed runs; the median is reported."""
+    jobs: int = 0
+    """Worker processes (0: one per core)."""
+    pairs: int = 100
+    """Number of generated pairs."""
+
+    def run(self) -> int:
+        from dressing_sim.synthetic.benchmark import time_table_i
+
+        if self.repeats < 1:
+            raise ConfigError("repeats", f"must be >= 1, got {self.repeats}")
+        stats = time_table_i(SyntheticConfig(pairs=self.pairs, jobs=self.jobs), self.repeats)
+        walls = ", ".join(f"{w:.2f}" for w in stats["wall_times"])
+        print(
+            f"synthetic Table I: {stats['runs']} optimisations on {stats['jobs']} worker(s): "
+            f"median wall {stats['median']:.2f} s over {self.repeats} runs ({walls})"
+        )
+        return 0
+
+
+@dataclass(frozen=True)
+class Bench:
+    """Benchmarks that print figures."""
+
+    target: tyro.conf.OmitSubcommandPrefixes[
+        Union[Annotated[BenchSynthetic, tyro.conf.subcommand("synthetic")]]  # noqa: UP007
+    ]
+
+    def run(self) -> int:
+        return self.target.run()
+
+
+Command = Union[  # noqa: UP007
+    Annotated[Synthetic, tyro.conf.subcommand("synthetic")],
+    Annotated[Dataset, tyro.conf.subcommand("dataset")],
+    Annotated[Bench, tyro.conf.subcommand("bench")],
+]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; user errors print one line and return exit code 2."""
+    try:
+        command = tyro.cli(Command, args=argv, prog="dressing-sim")
+        return int(command.run())
+    except DressingSimError as err:
+        print(f"dressing-sim: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("dressing-sim: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

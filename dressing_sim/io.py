@@ -1,0 +1,57 @@
+"""Result files that are never half-written."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from dressing_sim.errors import ConfigError
+
+
+def ensure_dir(path: Path, field: str = "out") -> Path:
+    """Create ``path`` (and parents) or raise a ConfigError naming ``field``."""
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=path, prefix=".write-test-", delete=True)
+        probe.close()
+    except OSError as err:
+        raise ConfigError(field, f"cannot write to {str(path)!r}: {err.strerror or err}") from None
+    return path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write to a temporary file beside ``path``, then rename it into place."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent or Path("."), prefix=f".{path.name}.")
+    try:
+        os.fchmod(fd, 0o666 & ~_umask())  # mkstemp creates 0600; results are for sharing
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_json_atomic(path: Path, payload: Any, *, indent: int | None = 2) -> None:
+    write_text_atomic(path, json.dumps(payload, indent=indent) + "\n")
+
+
+def append_jsonl(path: Path, record: Any) -> None:
+    """Append one JSON line and flush it to disk, so an interrupted run keeps it."""
+    with open(path, "a") as fh:
+        fh.write(json.dumps(record) + "\n")
+        fh.flush()
+        os.fsync(fh.fileno())

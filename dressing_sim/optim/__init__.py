@@ -1,0 +1,1 @@
+"""Algorithm 1, its update rules and the force probe interface."""

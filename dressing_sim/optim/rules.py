@@ -1,0 +1,206 @@
+"""Update rules for Algorithm 1: the paper's Adam and the four baselines of its Table I.
+
+Each rule maps a detected force ``g`` (one value per axis) to a displacement ``delta``
+that Algorithm 1 *subtracts* from the resisting point and from the segment's goal.
+
+State is carried the way the paper writes it for Adam: every detection in iteration
+``t`` starts from the state left by iteration ``t - 1`` (not from the previous
+detection), and when the iteration ends the state becomes the mean, per key and per
+axis, of the states computed at that iteration's detections. An iteration without
+detections leaves the state unchanged. For the baselines this means:
+
+- SGD carries no state.
+- Momentum carries the velocity ``u``: ``u(n) = mu * u^{t-1} + lr * g(n)``; ``u^t`` is the mean.
+- Adagrad carries the running sum of squares ``G``: ``G(n) = G^{t-1} + g(n)^2``; ``G^t`` is the
+  mean, i.e. ``G^{t-1}`` plus the mean squared force of the iteration.
+- RMSProp carries the mean square ``v``: ``v(n) = rho * v^{t-1} + (1 - rho) * g(n)^2``.
+- Adam carries ``m`` and ``v`` and corrects their bias with the iteration counter ``t``.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, fields
+from typing import ClassVar
+
+import numpy as np
+
+from dressing_sim.errors import ConfigError, InvalidName
+
+State = dict[str, np.ndarray]
+"""Per-axis state arrays of a rule, by name (e.g. ``{"m": ..., "v": ...}``)."""
+
+
+def _check_positive(field: str, value: float) -> None:
+    if not np.isfinite(value) or value <= 0.0:
+        raise ConfigError(field, f"must be a finite number > 0, got {value!r}")
+
+
+def _check_unit_interval(field: str, value: float) -> None:
+    if not np.isfinite(value) or not 0.0 <= value < 1.0:
+        raise ConfigError(field, f"must be in [0, 1), got {value!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class UpdateRule(ABC):
+    """Base of all update rules; subclasses are frozen dataclasses of hyperparameters."""
+
+    name: ClassVar[str]
+    state_keys: ClassVar[tuple[str, ...]] = ()
+
+    learning_rate: float = 0.1
+    """Step size alpha (path units per unit of normalised force; for SGD, per unit force)."""
+
+    def __post_init__(self) -> None:
+        _check_positive("learning_rate", self.learning_rate)
+
+    def init_state(self, dim: int) -> State:
+        """The state before the first iteration: zeros per axis."""
+        return {key: np.zeros(dim) for key in self.state_keys}
+
+    @abstractmethod
+    def step(self, state: State, g: np.ndarray, t: int) -> tuple[np.ndarray, State]:
+        """One detection: the displacement to subtract and this detection's state.
+
+        Args:
+            state: the previous iteration's state (never modified).
+            g: the detected force vector, one value per axis.
+            t: the iteration counter, starting at 1.
+        """
+
+    def hyperparameters(self) -> dict[str, float | bool]:
+        """The rule's hyperparameters by field name."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True, kw_only=True)
+class SGD(UpdateRule):
+    """Vanilla stochastic gradient descent: ``delta = lr * g``."""
+
+    name: ClassVar[str] = "sgd"
+
+    def step(self, state: State, g: np.ndarray, t: int) -> tuple[np.ndarray, State]:
+        return self.learning_rate * g, {}
+
+
+@dataclass(frozen=True, kw_only=True)
+class Momentum(UpdateRule):
+    """Classical (Polyak) momentum: ``u = mu * u + lr * g``, ``delta = u``."""
+
+    name: ClassVar[str] = "momentum"
+    state_keys: ClassVar[tuple[str, ...]] = ("u",)
+
+    momentum: float = 0.9
+    """Momentum coefficient mu (dimensionless, in [0, 1))."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_unit_interval("momentum", self.momentum)
+
+    def step(self, state: State, g: np.ndarray, t: int) -> tuple[np.ndarray, State]:
+        u = self.momentum * state["u"] + self.learning_rate * g
+        return u, {"u": u}
+
+
+@dataclass(frozen=True, kw_only=True)
+class Adagrad(UpdateRule):
+    """Adagrad: ``G = G + g^2``, ``delta = lr * g / (sqrt(G) + eps)``."""
+
+    name: ClassVar[str] = "adagrad"
+    state_keys: ClassVar[tuple[str, ...]] = ("G",)
+
+    eps: float = 1e-8
+    """Denominator offset epsilon (force units)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_positive("eps", self.eps)
+
+    def step(self, state: State, g: np.ndarray, t: int) -> tuple[np.ndarray, State]:
+        big_g = state["G"] + g * g
+        return self.learning_rate * g / (np.sqrt(big_g) + self.eps), {"G": big_g}
+
+
+@dataclass(frozen=True, kw_only=True)
+class RMSProp(UpdateRule):
+    """RMSProp: ``v = rho * v + (1 - rho) * g^2``, ``delta = lr * g / (sqrt(v) + eps)``.
+
+    As usually written (Tieleman & Hinton) it has no bias correction, so with rho = 0.99
+    the first step is about ``lr / sqrt(1 - rho)`` = 10 x lr per axis. ``bias_correction``
+    divides v by ``1 - rho^t`` as Adam does (a variant, off by default).
+    """
+
+    name: ClassVar[str] = "rmsprop"
+    state_keys: ClassVar[tuple[str, ...]] = ("v",)
+
+    decay: float = 0.99
+    """Decay rate rho of the mean square (dimensionless, in [0, 1))."""
+    eps: float = 1e-8
+    """Denominator offset epsilon (force units)."""
+    bias_correction: bool = False
+    """Divide the mean square by ``1 - rho^t`` (not in the usual RMSProp)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_unit_interval("decay", self.decay)
+        _check_positive("eps", self.eps)
+
+    def step(self, state: State, g: np.ndarray, t: int) -> tuple[np.ndarray, State]:
+        v = self.decay * state["v"] + (1.0 - self.decay) * g * g
+        v_hat = v / (1.0 - self.decay**t) if self.bias_correction else v
+        return self.learning_rate * g / (np.sqrt(v_hat) + self.eps), {"v": v}
+
+
+@dataclass(frozen=True, kw_only=True)
+class Adam(UpdateRule):
+    """The paper's rule (Algorithm 1): Adam with bias correction by iteration counter t."""
+
+    name: ClassVar[str] = "adam"
+    state_keys: ClassVar[tuple[str, ...]] = ("m", "v")
+
+    beta1: float = 0.9
+    """Decay of the first moment (dimensionless, in [0, 1))."""
+    beta2: float = 0.999
+    """Decay of the second moment (dimensionless, in [0, 1))."""
+    eps: float = 1e-8
+    """Denominator offset epsilon (force units)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_unit_interval("beta1", self.beta1)
+        _check_unit_interval("beta2", self.beta2)
+        _check_positive("eps", self.eps)
+
+    def step(self, state: State, g: np.ndarray, t: int) -> tuple[np.ndarray, State]:
+        m = self.beta1 * state["m"] + (1.0 - self.beta1) * g
+        v = self.beta2 * state["v"] + (1.0 - self.beta2) * g * g
+        m_hat = m / (1.0 - self.beta1**t)
+        v_hat = v / (1.0 - self.beta2**t)
+        return self.learning_rate * m_hat / (np.sqrt(v_hat) + self.eps), {"m": m, "v": v}
+
+
+RULES: dict[str, type[UpdateRule]] = {
+    rule.name: rule for rule in (SGD, Momentum, Adagrad, RMSProp, Adam)
+}
+"""The built-in rules by name, in the order of the paper's Table I."""
+
+
+def make_rule(name: str, **hyperparameters: float | bool) -> UpdateRule:
+    """Build a rule by name; hyperparameters the rule does not have are ignored.
+
+    Raises:
+        InvalidName: ``name`` is not a built-in rule.
+    """
+    try:
+        cls = RULES[name]
+    except KeyError:
+        raise InvalidName("method", name, RULES) from None
+    known = {f.name for f in fields(cls)}
+    return cls(**{k: v for k, v in hyperparameters.items() if k in known})
+
+
+def mean_state(states: list[State], previous: State) -> State:
+    """The end-of-iteration state: the per-key mean over detections, or ``previous`` if none."""
+    if not states:
+        return previous
+    return {key: np.mean([s[key] for s in states], axis=0) for key in previous}

@@ -1,0 +1,1 @@
+"""MuJoCo scene parts: the person, the jacket, the robot and their assembly."""

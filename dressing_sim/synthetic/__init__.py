@@ -1,0 +1,1 @@
+"""The synthetic benchmark of the paper (Section V-A, Table I)."""

@@ -1,0 +1,206 @@
+"""Algorithm 1 on small cases where the answer is known."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from probes import FieldProbe, disc_obstacle, no_force
+
+from dressing_sim.errors import ConfigError, ProbeAborted
+from dressing_sim.optim.algorithm import OptimisationResult, OptimiserConfig, optimise_path
+from dressing_sim.optim.probe import ForceProbe, Resistance
+from dressing_sim.optim.rules import RULES, Momentum, make_rule
+from dressing_sim.synthetic.dataset import generate_pairs
+from dressing_sim.synthetic.oracle import DistanceOracle
+
+STRAIGHT = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
+
+
+def test_probes_implement_the_protocol() -> None:
+    assert isinstance(FieldProbe(no_force), ForceProbe)
+    assert isinstance(DistanceOracle(STRAIGHT), ForceProbe)
+
+
+def test_no_resistance_leaves_the_path_unchanged_after_one_iteration() -> None:
+    result = optimise_path(STRAIGHT, FieldProbe(no_force), make_rule("adam"))
+    assert result.iterations == 1
+    assert result.energies == [0.0]
+    assert result.termination == "converged"
+    assert result.detections == []
+    np.testing.assert_array_equal(result.final_path, STRAIGHT)
+
+
+def test_a_single_obstacle_adds_one_waypoint_that_moves_out_of_it() -> None:
+    path = np.array([[0.0, 0.0], [2.0, 0.0]])
+    probe = FieldProbe(disc_obstacle((1.0, -0.02), 0.04))
+    config = OptimiserConfig(tau_g=0.5, tau_energy=0.0, t_max=5)
+    result = optimise_path(path, probe, make_rule("adam"), config)
+    first = [d for d in result.detections if d.iteration == 1]
+    assert len(first) == 1
+    assert len(result.paths[1]) == 3
+    # Adam's first step is lr * sign(g) per axis; g points into the disc (down), so up.
+    assert result.paths[1][1][1] == pytest.approx(first[0].point[1] + 0.1, abs=1e-6)
+    assert result.termination == "converged"
+    assert result.energies[-1] == 0.0
+
+
+def test_energy_is_the_sum_of_detected_magnitudes() -> None:
+    for pair in generate_pairs(5, 3):
+        result = optimise_path(pair.initial, DistanceOracle(pair.optimal), make_rule("adam"))
+        assert result.detections
+        for t, energy in enumerate(result.energies, start=1):
+            magnitudes = [d.magnitude for d in result.detections if d.iteration == t]
+            assert energy == pytest.approx(sum(magnitudes), rel=1e-12, abs=0.0)
+
+
+@pytest.mark.parametrize("method", list(RULES))
+def test_endpoints_never_move(method: str) -> None:
+    for pair in generate_pairs(8, 11):
+        result = optimise_path(pair.initial, DistanceOracle(pair.optimal), make_rule(method))
+        for path in result.paths:
+            np.testing.assert_array_equal(path[0], pair.initial[0])
+            np.testing.assert_array_equal(path[-1], pair.initial[-1])
+
+
+def test_resistance_at_a_moving_goal_adds_it_once() -> None:
+    # Resistance exactly at the middle waypoint (the first segment's goal) only.
+    def at_middle(point: np.ndarray) -> np.ndarray:
+        if np.allclose(point, [1.0, 0.0], atol=1e-12):
+            return np.array([0.0, -1.0])
+        return np.zeros(2)
+
+    config = OptimiserConfig(tau_g=0.5, tau_energy=0.0, t_max=3)
+    result = optimise_path(STRAIGHT, FieldProbe(at_middle), make_rule("sgd"), config)
+    assert [len(p) for p in result.paths] == [3, 3, 3]
+    np.testing.assert_allclose(result.paths[1][1], [1.0, 0.1])
+    assert result.iterations == 2 and result.termination == "converged"
+
+
+def test_resistance_at_the_fixed_final_goal_does_not_move_it() -> None:
+    def at_end(point: np.ndarray) -> np.ndarray:
+        return np.array([0.0, -1.0]) if point[0] >= 2.0 - 1e-12 else np.zeros(2)
+
+    config = OptimiserConfig(tau_g=0.5, tau_energy=0.0, t_max=3)
+    result = optimise_path(STRAIGHT, FieldProbe(at_end), make_rule("sgd"), config)
+    assert result.termination == "t_max"
+    for path in result.paths:
+        np.testing.assert_array_equal(path, STRAIGHT)
+    assert result.energies == [1.0, 1.0, 1.0]
+
+
+def test_moments_start_from_the_previous_iteration_and_average_at_its_end() -> None:
+    # Resistance at x = 0.5 (first segment) and x = 1.5 (second), with different forces.
+    def two_bumps(point: np.ndarray) -> np.ndarray:
+        if abs(point[0] - 0.5) < 1e-9:
+            return np.array([0.0, 2.0])
+        if abs(point[0] - 1.5) < 1e-9:
+            return np.array([0.0, 4.0])
+        return np.zeros(2)
+
+    rule = Momentum()
+    config = OptimiserConfig(tau_g=0.5, tau_energy=0.0, t_max=2)
+    result = optimise_path(STRAIGHT, FieldProbe(two_bumps, step=0.5), rule, config)
+    steps = [d.point - d.updated_point for d in result.detections]
+    # Iteration 1: both start from u = 0, so delta = 0.1 * g (not momentum between them).
+    np.testing.assert_allclose(steps[0], [0.0, 0.2], atol=1e-12)
+    np.testing.assert_allclose(steps[1], [0.0, 0.4], atol=1e-12)
+    # u^1 = mean(0.2, 0.4) = 0.3; iteration 2's first detection: 0.9 * 0.3 + 0.1 * g.
+    it2 = [d for d in result.detections if d.iteration == 2]
+    assert it2, "the moved path should still meet a bump"
+    expected = 0.9 * 0.3 + 0.1 * it2[0].force[1]
+    np.testing.assert_allclose(it2[0].point - it2[0].updated_point, [0.0, expected], atol=1e-12)
+
+
+def test_termination_t_max() -> None:
+    pair = generate_pairs(1, 0)[0]
+    config = OptimiserConfig(t_max=1)
+    result = optimise_path(pair.initial, DistanceOracle(pair.optimal), make_rule("sgd"), config)
+    assert result.iterations == 1
+    assert result.termination == "t_max"
+
+
+def test_termination_waypoint_limit_keeps_the_last_complete_path() -> None:
+    pair = generate_pairs(1, 0)[0]
+    config = OptimiserConfig(max_waypoints=10)
+    result = optimise_path(pair.initial, DistanceOracle(pair.optimal), make_rule("rmsprop"), config)
+    assert result.termination == "waypoint_limit"
+    assert len(result.final_path) <= 10
+    assert len(result.paths) == result.iterations + 1
+
+
+def test_the_segment_bound_stops_a_probe_that_always_resists() -> None:
+    def everywhere(point: np.ndarray) -> np.ndarray:
+        return np.array([0.0, -1.0])
+
+    config = OptimiserConfig(tau_g=0.5, tau_energy=0.0, t_max=1)
+    path = np.array([[0.0, 0.0], [1.0, 0.0]])
+    result = optimise_path(path, FieldProbe(everywhere), make_rule("sgd"), config)
+    assert result.segment_bound_hits == 1
+    assert len(result.detections) == math.ceil(1.0 / 0.05)
+    np.testing.assert_array_equal(result.final_path[-1], [1.0, 0.0])
+
+
+class AbortingProbe(FieldProbe):
+    def move_towards(self, goal: np.ndarray, threshold: float) -> Resistance | None:
+        raise ProbeAborted("safety_abort", "force on the person above 35 N")
+
+
+def test_a_probe_abort_becomes_the_termination_reason() -> None:
+    result = optimise_path(STRAIGHT, AbortingProbe(no_force), make_rule("adam"))
+    assert result.termination == "safety_abort"
+    assert "35 N" in result.message
+    assert result.iterations == 0
+    np.testing.assert_array_equal(result.final_path, STRAIGHT)
+
+
+def test_same_inputs_give_bitwise_equal_results() -> None:
+    for method in RULES:
+        runs = [
+            optimise_path(p.initial, DistanceOracle(p.optimal), make_rule(method)).to_json(
+                include_time=False
+            )
+            for p in (generate_pairs(3, 7)[2], generate_pairs(3, 7)[2])
+        ]
+        assert runs[0] == runs[1]
+
+
+def test_results_round_trip_through_json() -> None:
+    pair = generate_pairs(1, 5)[0]
+    result = optimise_path(pair.initial, DistanceOracle(pair.optimal), make_rule("adam"))
+    again = OptimisationResult.from_dict(json.loads(result.to_json()))
+    assert again.to_json() == result.to_json()
+    assert again.iterations == result.iterations
+
+
+@pytest.mark.parametrize(
+    ("path", "field"),
+    [
+        ([[0.0, 0.0], [np.nan, 1.0]], "initial_path"),
+        ([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]], "initial_path"),
+        ([[0.0, 0.0]], "initial_path"),
+        ([0.0, 1.0], "initial_path"),
+    ],
+)
+def test_bad_initial_paths_name_the_field(path: list, field: str) -> None:
+    with pytest.raises(ConfigError) as err:
+        optimise_path(np.array(path), FieldProbe(no_force), make_rule("adam"))
+    assert err.value.field == field
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"t_max": 0}, "t_max"),
+        ({"tau_g": -1.0}, "tau_g"),
+        ({"tau_energy": float("nan")}, "tau_energy"),
+        ({"max_detections_per_segment": 0}, "max_detections_per_segment"),
+        ({"max_waypoints": 1}, "max_waypoints"),
+    ],
+)
+def test_bad_config_names_the_field(kwargs: dict, field: str) -> None:
+    with pytest.raises(ConfigError) as err:
+        OptimiserConfig(**kwargs)
+    assert err.value.field == field
