@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= results/demo
 
-.PHONY: setup demo test test-slow lint format bench clean
+.PHONY: setup demo test test-slow lint format bench render-deps snapshot clean
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "dressing_sim needs Python >= 3.10; found " + sys.version.split()[0])'
@@ -36,6 +36,17 @@ format: setup
 
 bench: setup
 	$(VENV)/bin/dressing-sim bench synthetic
+	$(VENV)/bin/dressing-sim bench scene
+
+# Headless rendering (snapshot, later the vision pipeline's renderer) needs EGL + Mesa.
+render-deps:
+	@if ldconfig -p | grep -q 'libEGL.so.1'; then echo "EGL found: headless rendering available"; \
+	elif command -v apt-get >/dev/null && [ "$$(id -u)" = 0 ]; then \
+	  apt-get update -qq && apt-get install -y -qq libegl1 libgl1-mesa-dri; \
+	else echo "headless rendering needs EGL + Mesa: sudo apt-get install libegl1 libgl1-mesa-dri"; fi
+
+snapshot: setup render-deps
+	$(VENV)/bin/dressing-sim snapshot --out docs/scene.png
 
 clean:
 	rm -rf $(VENV) results .pytest_cache .mypy_cache .ruff_cache

@@ -4,6 +4,8 @@ A reproduction of Gao, Chang & Demiris, "Iterative Path Optimisation for Persona
 Dressing Assistance using Vision and Force Information" (IROS 2016) in MuJoCo.
 """
 
+# A headless OpenGL backend must be chosen before MuJoCo rendering or dm_control load.
+from dressing_sim import _gl  # noqa: F401  # isort: skip
 from dressing_sim.errors import (
     ConfigError,
     DatasetError,

@@ -93,22 +93,116 @@ class BenchSynthetic:
         return 0
 
 
+@dataclass(frozen=True, kw_only=True)
+class BenchScene:
+    """Real-time factor of the full scene per jacket resolution, and its cost split."""
+
+    seconds: float = 3.0
+    """Simulated seconds per timed run."""
+    repeats: int = 3
+    """Timed runs per resolution; the median is reported."""
+
+    def run(self) -> int:
+        from dressing_sim.scene.bench import bench_scene
+
+        if self.repeats < 1 or not self.seconds > 0:
+            raise ConfigError("repeats", "repeats must be >= 1 and seconds > 0")
+        print(
+            "| jacket | vertices | timestep (s) | real-time factor (median) | runs "
+            "| collision | constraint solver | rest |"
+        )
+        print("|---|---|---|---|---|---|---|---|")
+        for row in bench_scene(self.seconds, self.repeats):
+            runs = ", ".join(f"{r:.2f}" for r in row["runs"])
+            print(
+                f"| {row['jacket']} | {row['vertices']} | {row['timestep']} "
+                f"| {row['real_time_factor']:.2f}x | {runs} | {row['collision']:.0%} "
+                f"| {row['solver']:.0%} | {row['rest']:.0%} |"
+            )
+        return 0
+
+
 @dataclass(frozen=True)
 class Bench:
     """Benchmarks that print figures."""
 
     target: tyro.conf.OmitSubcommandPrefixes[
-        Union[Annotated[BenchSynthetic, tyro.conf.subcommand("synthetic")]]  # noqa: UP007
+        Union[  # noqa: UP007
+            Annotated[BenchSynthetic, tyro.conf.subcommand("synthetic")],
+            Annotated[BenchScene, tyro.conf.subcommand("scene")],
+        ]
     ]
 
     def run(self) -> int:
         return self.target.run()
 
 
+@dataclass(frozen=True, kw_only=True)
+class SceneArgs:
+    """Which scene to build (user profiles arrive with the users work; until then a body
+    is scaled from stature and mass)."""
+
+    jacket: str = "default"
+    """Jacket resolution: default or coarse."""
+    stature: float | None = None
+    """Body height of the person (m); default: the built-in 50th-percentile body."""
+    mass: float = 75.0
+    """Body mass of the person (kg), used with ``stature``."""
+
+    def build(self):  # type: ignore[no-untyped-def]
+        from dressing_sim.scene.compose import SceneOptions, build_scene
+        from dressing_sim.scene.human import HumanBody
+
+        options = SceneOptions(jacket=self.jacket)
+        body = None if self.stature is None else HumanBody.from_stature(self.stature, self.mass)
+        return build_scene(body, options)
+
+
+@dataclass(frozen=True, kw_only=True)
+class View:
+    """Open the MuJoCo interactive viewer on the dressing scene."""
+
+    scene: tyro.conf.OmitArgPrefixes[SceneArgs] = field(default_factory=SceneArgs)
+
+    def run(self) -> int:
+        from dressing_sim.scene.render import view
+
+        view(self.scene.build())
+        return 0
+
+
+@dataclass(frozen=True, kw_only=True)
+class Snapshot:
+    """Render a still of the dressing scene headless (EGL) to a PNG file."""
+
+    out: Path = Path("scene.png")
+    """PNG file to write."""
+    settle: float = 1.5
+    """Simulated seconds to let the jacket drape first."""
+    width: int = 960
+    """Image width (pixels)."""
+    height: int = 720
+    """Image height (pixels)."""
+    scene: tyro.conf.OmitArgPrefixes[SceneArgs] = field(default_factory=SceneArgs)
+
+    def run(self) -> int:
+        from dressing_sim.scene.render import settle, snapshot
+
+        if not 0 <= self.settle <= 30:
+            raise ConfigError("settle", f"must be in [0, 30] s, got {self.settle}")
+        scene = self.scene.build()
+        settle(scene, self.settle)
+        snapshot(scene, self.out, width=self.width, height=self.height)
+        print(f"wrote {self.out}")
+        return 0
+
+
 Command = Union[  # noqa: UP007
     Annotated[Synthetic, tyro.conf.subcommand("synthetic")],
     Annotated[Dataset, tyro.conf.subcommand("dataset")],
     Annotated[Bench, tyro.conf.subcommand("bench")],
+    Annotated[View, tyro.conf.subcommand("view")],
+    Annotated[Snapshot, tyro.conf.subcommand("snapshot")],
 ]
 
 

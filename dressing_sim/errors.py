@@ -42,6 +42,10 @@ class ModelError(DressingSimError):
     """A MuJoCo model could not be built or does not have the expected structure."""
 
 
+class RenderingUnavailable(DressingSimError):
+    """No display or no OpenGL backend for the viewer or offscreen rendering."""
+
+
 class ProbeAborted(DressingSimError):
     """A force probe stopped the motion for good (safety abort, instability, unreachable).
 

@@ -100,3 +100,32 @@ def test_the_installed_command_exits_2_without_a_traceback() -> None:
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
     assert "valid values are: sgd, momentum, adagrad, rmsprop, adam" in proc.stderr
+
+
+def test_snapshot_writes_a_png_or_says_why_not(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "scene.png"
+    args = ["snapshot", "--out", str(out), "--jacket", "coarse", "--settle", "0.1"]
+    args += ["--width", "160", "--height", "120"]
+    code = main(args)
+    if code == 2:
+        err = capsys.readouterr().err
+        assert "EGL" in err or "OpenGL" in err
+        pytest.skip(f"no rendering backend here: {err.strip()}")
+    assert code == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_view_without_a_display_exits_2(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["view", "--jacket", "coarse"]) == 2
+    assert "snapshot" in capsys.readouterr().err
+
+
+def test_snapshot_rejects_a_bad_jacket(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["snapshot", "--jacket", "fine"]) == 2
+    assert "valid values are: default, coarse" in capsys.readouterr().err

@@ -1,0 +1,58 @@
+"""Speed of the full scene: real-time factor and where a step's time goes."""
+
+from __future__ import annotations
+
+import statistics
+import time
+from typing import Any
+
+import mujoco
+
+from dressing_sim.scene.compose import JACKET_RESOLUTIONS, SceneOptions, build_scene
+
+
+def _run(model: mujoco.MjModel, data: mujoco.MjData, steps: int) -> float:
+    start = time.perf_counter()
+    for _ in range(steps):
+        mujoco.mj_step(model, data)
+    return time.perf_counter() - start
+
+
+def bench_scene(seconds: float = 3.0, repeats: int = 3) -> list[dict[str, Any]]:
+    """Per jacket resolution: median real-time factor, and the cost split from MuJoCo's timers.
+
+    The real-time factor is measured with no timer callback (a Python callback slows each
+    step); the split is measured in a separate pass with one, so only its ratios are used.
+    The scene starts from its holding pose each run, the jacket at rest.
+    """
+    rows = []
+    for resolution in JACKET_RESOLUTIONS:
+        scene = build_scene(options=SceneOptions(jacket=resolution))
+        m, d = scene.model, scene.data
+        steps = round(seconds / m.opt.timestep)
+        factors = []
+        for _ in range(repeats):
+            scene.reset()
+            factors.append(seconds / _run(m, d, steps))
+        scene.reset()
+        mujoco.set_mjcb_time(lambda: time.perf_counter() * 1e6)
+        try:
+            _run(m, d, steps)
+        finally:
+            mujoco.set_mjcb_time(None)
+        total = d.timer[mujoco.mjtTimer.mjTIMER_STEP].duration
+        collision = d.timer[mujoco.mjtTimer.mjTIMER_POS_COLLISION].duration
+        solver = d.timer[mujoco.mjtTimer.mjTIMER_CONSTRAINT].duration
+        rows.append(
+            {
+                "jacket": resolution,
+                "vertices": scene.handles.jacket.n_vertices,
+                "timestep": m.opt.timestep,
+                "real_time_factor": statistics.median(factors),
+                "runs": factors,
+                "collision": collision / total,
+                "solver": solver / total,
+                "rest": 1.0 - (collision + solver) / total,
+            }
+        )
+    return rows
