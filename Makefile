@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= results/demo
 
-.PHONY: setup demo test test-slow lint format bench render-deps snapshot clean
+.PHONY: setup demo test lint format bench render-deps snapshot clean
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 10) else "dressing_sim needs Python >= 3.10; found " + sys.version.split()[0])'
@@ -26,9 +26,6 @@ lint: setup
 
 test: lint
 	$(PY) -m pytest -m "not slow"
-
-test-slow: setup
-	$(PY) -m pytest -m slow
 
 format: setup
 	$(VENV)/bin/ruff format dressing_sim tests experiments
