@@ -5,12 +5,15 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Union
+from typing import TYPE_CHECKING, Annotated, Union
 
 import tyro
 
 from dressing_sim.errors import ConfigError, DressingSimError
 from dressing_sim.synthetic.benchmark import SyntheticConfig
+
+if TYPE_CHECKING:  # the scene pulls in MuJoCo and dm_control: import it only when used
+    from dressing_sim.scene.compose import DressingScene
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -108,14 +111,15 @@ class BenchScene:
         if self.repeats < 1 or not self.seconds > 0:
             raise ConfigError("repeats", "repeats must be >= 1 and seconds > 0")
         print(
-            "| jacket | vertices | timestep (s) | real-time factor (median) | runs "
-            "| collision | constraint solver | rest |"
+            "| cloth | integrator | jacket | vertices | timestep (s) "
+            "| real-time factor (median) | runs | collision | constraint solver | rest |"
         )
-        print("|---|---|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|---|---|---|")
         for row in bench_scene(self.seconds, self.repeats):
             runs = ", ".join(f"{r:.2f}" for r in row["runs"])
             print(
-                f"| {row['jacket']} | {row['vertices']} | {row['timestep']} "
+                f"| {row['cloth']} | {row['integrator']} | {row['jacket']} "
+                f"| {row['vertices']} | {row['timestep']} "
                 f"| {row['real_time_factor']:.2f}x | {runs} | {row['collision']:.0%} "
                 f"| {row['solver']:.0%} | {row['rest']:.0%} |"
             )
@@ -144,16 +148,18 @@ class SceneArgs:
 
     jacket: str = "default"
     """Jacket resolution: default or coarse."""
+    cloth: str = "edge"
+    """Cloth model: edge (fast) or elastic (MuJoCo 2D elasticity, discrete integrator)."""
     stature: float | None = None
     """Body height of the person (m); default: the built-in 50th-percentile body."""
     mass: float = 75.0
     """Body mass of the person (kg), used with ``stature``."""
 
-    def build(self):  # type: ignore[no-untyped-def]
+    def build(self) -> DressingScene:
         from dressing_sim.scene.compose import SceneOptions, build_scene
         from dressing_sim.scene.human import HumanBody
 
-        options = SceneOptions(jacket=self.jacket)
+        options = SceneOptions(jacket=self.jacket, cloth=self.cloth)
         body = None if self.stature is None else HumanBody.from_stature(self.stature, self.mass)
         return build_scene(body, options)
 

@@ -121,6 +121,18 @@ def _step_read(scene: DressingScene, side: str) -> np.ndarray:
     return scene.wrist_force_world(side)
 
 
+def test_the_elastic_cloth_holds_without_warnings_under_the_discrete_integrator() -> None:
+    scene = build_scene(options=SceneOptions(jacket="coarse", cloth="elastic"))
+    assert scene.model.opt.integrator == mujoco.mjtIntegrator.mjINT_DISCRETE
+    _settle(scene, 2.0)
+    assert not _warnings(scene.data)
+    assert np.all(np.isfinite(scene.data.qpos))
+    assert _grip_gap(scene) < 0.01
+    up = sum(scene.wrist_force_world(s)[2] for s in SIDES)
+    carried = sum(scene.below_sensor_mass(s) for s in SIDES) + scene.handles.jacket.total_mass
+    assert up == pytest.approx(carried * G, rel=0.03)
+
+
 def test_a_different_body_builds_and_holds() -> None:
     body = HumanBody.from_stature(1.60, 55.0)
     scene = build_scene(body, SceneOptions(jacket="coarse"))
@@ -132,6 +144,8 @@ def test_a_different_body_builds_and_holds() -> None:
 def test_bad_scene_options_name_the_field() -> None:
     with pytest.raises(InvalidName, match="default, coarse"):
         SceneOptions(jacket="fine")
+    with pytest.raises(InvalidName, match="edge, elastic"):
+        SceneOptions(cloth="silk")
     with pytest.raises(ConfigError) as err:
         SceneOptions(timestep=0.05)
     assert err.value.field == "timestep"

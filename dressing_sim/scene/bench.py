@@ -8,7 +8,12 @@ from typing import Any
 
 import mujoco
 
-from dressing_sim.scene.compose import JACKET_RESOLUTIONS, SceneOptions, build_scene
+from dressing_sim.scene.compose import (
+    CLOTH_MODELS,
+    JACKET_RESOLUTIONS,
+    SceneOptions,
+    build_scene,
+)
 
 
 def _run(model: mujoco.MjModel, data: mujoco.MjData, steps: int) -> float:
@@ -19,15 +24,15 @@ def _run(model: mujoco.MjModel, data: mujoco.MjData, steps: int) -> float:
 
 
 def bench_scene(seconds: float = 3.0, repeats: int = 3) -> list[dict[str, Any]]:
-    """Per jacket resolution: median real-time factor, and the cost split from MuJoCo's timers.
+    """Per cloth model and jacket resolution: median real-time factor and MuJoCo's cost split.
 
     The real-time factor is measured with no timer callback (a Python callback slows each
     step); the split is measured in a separate pass with one, so only its ratios are used.
     The scene starts from its holding pose each run, the jacket at rest.
     """
     rows = []
-    for resolution in JACKET_RESOLUTIONS:
-        scene = build_scene(options=SceneOptions(jacket=resolution))
+    for cloth, resolution in ((c, r) for c in CLOTH_MODELS for r in JACKET_RESOLUTIONS):
+        scene = build_scene(options=SceneOptions(jacket=resolution, cloth=cloth))
         m, d = scene.model, scene.data
         steps = round(seconds / m.opt.timestep)
         factors = []
@@ -46,6 +51,8 @@ def bench_scene(seconds: float = 3.0, repeats: int = 3) -> list[dict[str, Any]]:
         rows.append(
             {
                 "jacket": resolution,
+                "cloth": cloth,
+                "integrator": mujoco.mjtIntegrator(m.opt.integrator).name[len("mjINT_") :],
                 "vertices": scene.handles.jacket.n_vertices,
                 "timestep": m.opt.timestep,
                 "real_time_factor": statistics.median(factors),

@@ -31,6 +31,7 @@ from dressing_sim.scene.jacket import (
 from dressing_sim.scene.robot import SIDES, arm_joint_names, load_baxter_spec, solve_arm_pose
 
 JACKET_RESOLUTIONS = ("default", "coarse")
+CLOTH_MODELS = ("edge", "elastic")
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 2, 3
 CLOTH_CONTYPE, CLOTH_CONAFFINITY = 4, 1
 TOP_CAMERA = "top_depth"
@@ -42,6 +43,10 @@ class SceneOptions:
 
     jacket: str = "default"
     """Jacket resolution: "default" (355 vertices) or "coarse" (162, for CI)."""
+    cloth: str = "edge"
+    """Cloth model: "edge" (edge-length constraints and fold springs, implicitfast) or
+    "elastic" (MuJoCo's 2D elasticity, stretch and bend, under the discrete integrator;
+    about 3x slower)."""
     timestep: float = 0.002
     """Physics timestep (s); the jacket and the robot gains were validated at 2 ms."""
     hold_above_shoulder: float = 0.12
@@ -56,6 +61,8 @@ class SceneOptions:
     def __post_init__(self) -> None:
         if self.jacket not in JACKET_RESOLUTIONS:
             raise InvalidName("jacket", self.jacket, JACKET_RESOLUTIONS)
+        if self.cloth not in CLOTH_MODELS:
+            raise InvalidName("cloth", self.cloth, CLOTH_MODELS)
         for name, lo, hi in (
             ("timestep", 1e-4, 0.005),
             ("hold_above_shoulder", -0.3, 0.5),
@@ -68,7 +75,7 @@ class SceneOptions:
                 raise ConfigError(name, f"must be in [{lo}, {hi}], got {value!r}")
 
     def jacket_options(self) -> JacketOptions:
-        return JacketOptions(resolution=self.jacket, timestep=self.timestep)
+        return JacketOptions(resolution=self.jacket, timestep=self.timestep, cloth_model=self.cloth)
 
 
 @dataclass(frozen=True)
