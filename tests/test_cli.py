@@ -129,3 +129,25 @@ def test_view_without_a_display_exits_2(
 def test_snapshot_rejects_a_bad_jacket(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["snapshot", "--jacket", "fine"]) == 2
     assert "valid values are: default, coarse" in capsys.readouterr().err
+
+
+def test_bench_synthetic_prints_a_median(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "synthetic", "--pairs", "2", "--repeats", "2", "--jobs", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "10 optimisations on 1 worker(s): median wall" in out
+
+
+def test_bench_scene_prints_factors_and_a_split_that_sums_to_one(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from dressing_sim.scene.bench import bench_scene
+
+    rows = bench_scene(seconds=0.02, repeats=1)
+    assert {(r["cloth"], r["jacket"]) for r in rows} == {
+        (c, j) for c in ("edge", "elastic") for j in ("default", "coarse")
+    }
+    for row in rows:
+        assert row["real_time_factor"] > 0
+        assert row["collision"] + row["solver"] + row["rest"] == pytest.approx(1.0)
+        assert 0 < row["solver"] < 1
+    assert main(["bench", "scene", "--repeats", "0"]) == 2
