@@ -98,14 +98,12 @@ class SceneHandles:
 
 @dataclass(eq=False)
 class DressingScene:
-    """A compiled scene, its dm_control Physics and the state it starts from."""
+    """A compiled scene and its dm_control Physics; it starts from the ``hold`` keyframe."""
 
     physics: Physics
     handles: SceneHandles
     body: HumanBody
     options: SceneOptions
-    hold_qpos: np.ndarray
-    hold_ctrl: np.ndarray
 
     @property
     def model(self) -> mujoco.MjModel:
@@ -197,7 +195,8 @@ def build_scene(
 
     shoulders = layout.shoulder_positions
     targets = {"right": shoulders[0], "left": shoulders[1]}
-    pose = solve_arm_pose(targets)
+    robot_model = load_baxter_spec().compile()
+    pose = solve_arm_pose(targets, model=robot_model)
     if pose.position_error > 1e-3:
         raise ModelError(
             "the robot cannot reach the jacket's holding points "
@@ -205,7 +204,6 @@ def build_scene(
         )
 
     # Robot-only FK at the holding pose gives each patch vertex's offset in its gripper frame.
-    robot_model = load_baxter_spec().compile()
     robot_data = mujoco.MjData(robot_model)
     robot_data.qpos[:] = pose.qpos
     mujoco.mj_forward(robot_model, robot_data)
@@ -253,7 +251,7 @@ def build_scene(
     model = spec.compile()
 
     physics = Physics.from_model(wrapper.MjModel(model))
-    scene = DressingScene(physics, handles, body, options, data.qpos.copy(), ctrl)
+    scene = DressingScene(physics, handles, body, options)
     scene.reset()
     return scene
 

@@ -52,19 +52,21 @@ def solve_arm_pose(
     iterations: int = 400,
     dt: float = 0.01,
     tolerance: float = 1e-4,
+    model: mujoco.MjModel | None = None,
 ) -> PoseSolution:
     """Joint angles putting each side's ``endpoint`` site at ``targets[side]`` (world, m).
 
     Differential IK with mink on the robot alone: one frame task per endpoint with the
     orientation fixed, a light posture task towards the SDK neutral pose, joint-range and
-    velocity limits, integrated until both endpoints are within ``tolerance``.
+    velocity limits, integrated until both endpoints are within ``tolerance``. ``model`` is
+    the compiled robot-only model (compiled here when not given).
     """
     for side in targets:
         if side not in SIDES:
             raise ConfigError("targets", f"unknown side {side!r}; valid sides are: right, left")
         if not np.all(np.isfinite(targets[side])) or np.shape(targets[side]) != (3,):
             raise ConfigError("targets", f"{side} target must be 3 finite coordinates (m)")
-    model = load_baxter_spec().compile()
+    model = model or load_baxter_spec().compile()
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
     configuration = mink.Configuration(model, data.qpos.copy())
