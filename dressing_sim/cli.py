@@ -108,8 +108,10 @@ class BenchScene:
     def run(self) -> int:
         from dressing_sim.scene.bench import bench_scene
 
-        if self.repeats < 1 or not self.seconds > 0:
-            raise ConfigError("repeats", "repeats must be >= 1 and seconds > 0")
+        if self.repeats < 1:
+            raise ConfigError("repeats", f"must be >= 1, got {self.repeats}")
+        if not 0 < self.seconds <= 60:
+            raise ConfigError("seconds", f"must be in (0, 60] s, got {self.seconds}")
         print(
             "| cloth | integrator | jacket | vertices | timestep (s) "
             "| real-time factor (median) | runs | collision | constraint solver | rest |"
@@ -192,12 +194,12 @@ class Snapshot:
     scene: tyro.conf.OmitArgPrefixes[SceneArgs] = field(default_factory=SceneArgs)
 
     def run(self) -> int:
-        from dressing_sim.scene.render import settle, snapshot
+        from dressing_sim.scene.render import snapshot
 
         if not 0 <= self.settle <= 30:
             raise ConfigError("settle", f"must be in [0, 30] s, got {self.settle}")
         scene = self.scene.build()
-        settle(scene, self.settle)
+        scene.run_for(self.settle)  # let the jacket drape
         snapshot(scene, self.out, width=self.width, height=self.height)
         print(f"wrote {self.out}")
         return 0

@@ -34,11 +34,6 @@ def _grip_gap(scene: DressingScene) -> float:
     return float(max(gaps))
 
 
-def _settle(scene: DressingScene, seconds: float) -> None:
-    for _ in range(round(seconds / scene.model.opt.timestep)):
-        mujoco.mj_step(scene.model, scene.data)
-
-
 def test_names_are_prefixed_and_resolve(coarse: DressingScene) -> None:
     m, h = coarse.model, coarse.handles
     for side in SIDES:
@@ -89,7 +84,7 @@ def test_ten_seconds_at_rest_without_warnings_falling_or_exploding(resolution: s
 
 def test_wrist_sensors_read_gripper_plus_jacket_weight(coarse: DressingScene) -> None:
     coarse.reset()
-    _settle(coarse, 3.0)
+    coarse.run_for(3.0)
     d = coarse.data
     assert not any(c.flex.max() >= 0 for c in d.contact[: d.ncon]), "jacket should hang free"
     up = {s: coarse.wrist_force_world(s)[2] for s in SIDES}
@@ -105,12 +100,12 @@ def test_a_known_push_on_the_gripper_changes_the_reading_by_the_push(
     coarse: DressingScene,
 ) -> None:
     coarse.reset()
-    _settle(coarse, 2.0)
+    coarse.run_for(2.0)
     side = "right"
     before = np.mean([_step_read(coarse, side) for _ in range(50)], axis=0)
     gripper = coarse.model.body(coarse.handles.gripper_body[side]).id
     coarse.data.xfrc_applied[gripper] = [0.0, 0.0, -10.0, 0.0, 0.0, 0.0]
-    _settle(coarse, 1.5)
+    coarse.run_for(1.5)
     after = np.mean([_step_read(coarse, side) for _ in range(50)], axis=0)
     coarse.data.xfrc_applied[gripper] = 0.0
     np.testing.assert_allclose(after - before, [0.0, 0.0, 10.0], atol=0.5)
@@ -124,7 +119,7 @@ def _step_read(scene: DressingScene, side: str) -> np.ndarray:
 def test_the_elastic_cloth_holds_without_warnings_under_the_discrete_integrator() -> None:
     scene = build_scene(options=SceneOptions(jacket="coarse", cloth="elastic"))
     assert scene.model.opt.integrator == mujoco.mjtIntegrator.mjINT_DISCRETE
-    _settle(scene, 2.0)
+    scene.run_for(2.0)
     assert not _warnings(scene.data)
     assert np.all(np.isfinite(scene.data.qpos))
     assert _grip_gap(scene) < 0.01
@@ -136,7 +131,7 @@ def test_the_elastic_cloth_holds_without_warnings_under_the_discrete_integrator(
 def test_a_different_body_builds_and_holds() -> None:
     body = HumanBody.from_stature(1.60, 55.0)
     scene = build_scene(body, SceneOptions(jacket="coarse"))
-    _settle(scene, 1.0)
+    scene.run_for(1.0)
     assert not _warnings(scene.data)
     assert _grip_gap(scene) < 0.01
 

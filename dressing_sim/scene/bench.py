@@ -11,15 +11,15 @@ import mujoco
 from dressing_sim.scene.compose import (
     CLOTH_MODELS,
     JACKET_RESOLUTIONS,
+    DressingScene,
     SceneOptions,
     build_scene,
 )
 
 
-def _run(model: mujoco.MjModel, data: mujoco.MjData, steps: int) -> float:
+def _timed(scene: DressingScene, seconds: float) -> float:
     start = time.perf_counter()
-    for _ in range(steps):
-        mujoco.mj_step(model, data)
+    scene.run_for(seconds)
     return time.perf_counter() - start
 
 
@@ -34,15 +34,14 @@ def bench_scene(seconds: float = 3.0, repeats: int = 3) -> list[dict[str, Any]]:
     for cloth, resolution in ((c, r) for c in CLOTH_MODELS for r in JACKET_RESOLUTIONS):
         scene = build_scene(options=SceneOptions(jacket=resolution, cloth=cloth))
         m, d = scene.model, scene.data
-        steps = round(seconds / m.opt.timestep)
         factors = []
         for _ in range(repeats):
             scene.reset()
-            factors.append(seconds / _run(m, d, steps))
+            factors.append(seconds / _timed(scene, seconds))
         scene.reset()
         mujoco.set_mjcb_time(lambda: time.perf_counter() * 1e6)
         try:
-            _run(m, d, steps)
+            scene.run_for(seconds)
         finally:
             mujoco.set_mjcb_time(None)
         total = d.timer[mujoco.mjtTimer.mjTIMER_STEP].duration

@@ -46,7 +46,7 @@ class SceneOptions:
     cloth: str = "edge"
     """Cloth model: "edge" (edge-length constraints and fold springs, implicitfast) or
     "elastic" (MuJoCo's 2D elasticity, stretch and bend, under the discrete integrator;
-    about 3x slower)."""
+    about 4x slower)."""
     timestep: float = 0.002
     """Physics timestep (s); the jacket and the robot gains were validated at 2 ms."""
     hold_above_shoulder: float = 0.12
@@ -117,6 +117,11 @@ class DressingScene:
         """Back to the holding pose, everything at rest."""
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("hold").id)
         mujoco.mj_forward(self.model, self.data)
+
+    def run_for(self, seconds: float) -> None:
+        """Advance the physics by ``seconds`` of simulated time."""
+        for _ in range(round(seconds / self.model.opt.timestep)):
+            mujoco.mj_step(self.model, self.data)
 
     def wrist_force_world(self, side: str) -> np.ndarray:
         """The wrist force sensor reading rotated into the world frame (N)."""

@@ -17,12 +17,6 @@ EGL_HINT = (
 )
 
 
-def settle(scene: DressingScene, seconds: float) -> None:
-    """Let the jacket drape for ``seconds`` of simulated time."""
-    for _ in range(round(seconds / scene.model.opt.timestep)):
-        mujoco.mj_step(scene.model, scene.data)
-
-
 def _overview_camera(scene: DressingScene) -> mujoco.MjvCamera:
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
