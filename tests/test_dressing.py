@@ -154,3 +154,60 @@ def test_parallel_trials_match_serial(tmp_path: Path) -> None:
     assert [json.dumps(_strip(r), sort_keys=True) for r in serial] == [
         json.dumps(_strip(r), sort_keys=True) for r in parallel
     ]
+
+
+def test_resistance_sources_line_up_with_detections(records: list[dict[str, Any]]) -> None:
+    for arm in records[0]["arms"]:
+        sources = arm["resistance_sources"]
+        assert all(set(s) == {"cloth", "robot"} and min(s.values()) >= 0.0 for s in sources)
+        if arm["termination"] in ("converged", "t_max"):
+            assert len(sources) == len(arm["detections"])
+
+
+def test_second_arm_out_of_jacket_reach_is_unreachable() -> None:
+    from types import SimpleNamespace
+
+    from dressing_sim.dressing.trial import ArmPlan, _out_of_jacket_reach
+
+    config = TrialConfig()
+    rig = SimpleNamespace(targets={"right": np.zeros(3), "left": np.zeros(3)})
+    near = np.array([[0.0, 0.3, 0.0], [0.0, 0.3, 0.1], [0.0, 0.3, 0.2]])
+    far = near + np.array([0.0, 0.2, 0.0])  # 0.5 m from the right gripper; rig.tether is 0.38 m
+    plan = ArmPlan({}, near, {})
+    assert _out_of_jacket_reach(rig, "left", plan, config) is None  # type: ignore[arg-type]
+    why = _out_of_jacket_reach(rig, "left", ArmPlan({}, far, {}), config)  # type: ignore[arg-type]
+    assert why is not None and "0.50 m" in why and "rig.tether = 0.38 m" in why
+    # The first arm has nothing dressed to drag, wherever the other gripper is.
+    assert _out_of_jacket_reach(rig, "right", ArmPlan({}, far, {}), config) is None  # type: ignore[arg-type]
+
+
+def test_built_in_left_arm_is_reported_unreachable_not_forced(
+    records: list[dict[str, Any]],
+) -> None:
+    # user1's left-hand movement space is 0.6-1.0 m from the dressed right shoulder, beyond
+    # what the jacket spans: the arm is recorded unreachable and nothing presses the person.
+    left = records[0]["arms"][1]
+    assert left["termination"] == "unreachable"
+    assert "jacket" in left["message"] and left["iterations"] == 0
+    assert records[0]["perception"]["left"]["blocked"] is not None
+
+
+def test_update_alignment_hand_computed() -> None:
+    from dressing_sim.dressing.calibrate import update_alignment
+
+    down = np.array([0.0, 0.0, -1.0])
+    motion = np.array([1.0, 0.0, 0.0])
+    # g pointing down along the offset: the step (-g) points up, back to the path.
+    assert update_alignment(np.array([0.0, 0.0, -4.0]), down, motion) == {
+        "corrective": 1.0,
+        "along_motion": 0.0,
+    }
+    # Pure drag: g along the motion, no information about the offset.
+    assert update_alignment(np.array([3.0, 0.0, 0.0]), down, motion) == {
+        "corrective": 0.0,
+        "along_motion": 1.0,
+    }
+    # g = (1, 0, 1): the step goes down and back, away from the path.
+    got = update_alignment(np.array([1.0, 0.0, 1.0]), down, motion)
+    assert got["corrective"] == pytest.approx(-math.sqrt(0.5), abs=1e-3)
+    assert update_alignment(np.zeros(3), down, motion)["corrective"] is None

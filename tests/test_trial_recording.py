@@ -38,6 +38,8 @@ def test_trial_recording_matches_record(tmp_path: Path) -> None:
         side = arm["side"]
         assert f"/world/paths/{side}/truth" in paths
         assert f"/world/paths/{side}/initial" in paths
+        if arm["termination"] == "unreachable" and arm["iterations"] == 0:
+            assert "/log" in paths  # why the arm was not attempted
         # the series style is a static chunk without timelines; the values come after it
         energy = [
             b for b in batches.get(f"/signals/energy/{side}", []) if "iteration" in b.schema.names

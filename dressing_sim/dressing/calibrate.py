@@ -8,6 +8,16 @@ the upper arm, downwards, i.e. a path that runs below the arm). Nothing is detec
 updated: the run records the peak windowed force |F|, the peak tared force, the peak force on
 the person, where |F| first exceeded the threshold, and whether the jacket ended on. The
 ground truth is used here on purpose: this is a measurement of the simulator, not a trial.
+
+At the first detection it also records what Algorithm 1 would do with that force (the
+paper's second premise: the force *direction* says where the path should be):
+
+* ``corrective``: cos of the angle between the update step ``-(Fx, Fy, Fz)`` and the way
+  back to the true path ``-direction``; +1 means the step points straight back, <= 0 means
+  it makes the offset no smaller;
+* ``along_motion``: cos of the angle between ``(Fx, Fy, Fz)`` and the gripper's motion; near
+  +1 means the force is drag against the motion, which says nothing about the offset;
+* ``sources``: the normal contact force on the person from the cloth and from the robot.
 """
 
 from __future__ import annotations
@@ -35,6 +45,29 @@ def _below_arm(truth: np.ndarray) -> np.ndarray:
     down = np.array([0.0, 0.0, -1.0])
     v = down - (down @ axis) * axis
     return v / max(float(np.linalg.norm(v)), 1e-9)
+
+
+def _cos(a: np.ndarray, b: np.ndarray) -> float | None:
+    na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
+    if na < 1e-12 or nb < 1e-12:
+        return None
+    return round(float(a @ b) / (na * nb), 3)
+
+
+def update_alignment(
+    force: np.ndarray, offset_direction: np.ndarray, motion: np.ndarray
+) -> dict[str, float | None]:
+    """How well a detected force (the paper's (Fx, Fy, Fz)) would correct an offset path.
+
+    ``corrective`` is cos(-force, -offset_direction): Algorithm 1 subtracts a multiple of the
+    force from the point, so the step reduces the offset when this is positive.
+    ``along_motion`` is cos(force, motion). None when a vector is zero.
+    """
+    f = np.asarray(force, dtype=float)
+    return {
+        "corrective": _cos(f, np.asarray(offset_direction, dtype=float)),
+        "along_motion": _cos(f, np.asarray(motion, dtype=float)),
+    }
 
 
 def calibration_curve(
@@ -85,6 +118,7 @@ def calibration_curve(
         status = "ok"
         try:
             for p in path[1:]:
+                seg_start = rig.targets[side].copy()
                 sample = rig.move_line(p, watch=True)
                 while sample is not None:
                     if first is None:
@@ -92,6 +126,8 @@ def calibration_curve(
                             "point": rig.targets[side].round(4).tolist(),
                             "magnitude": round(abs(sample.F), 2),
                             "force": np.round(sample.F_axes, 2).tolist(),
+                            **update_alignment(sample.F_axes, n, p - seg_start),
+                            "sources": {k: round(v, 2) for k, v in rig.contact_sources().items()},
                         }
                     sample = rig.move_line(p, watch=True, threshold=1e9)
         except SafetyAbort as err:
@@ -111,9 +147,6 @@ def calibration_curve(
             }
         )
     return rows
-
-
-__all__ = ["calibration_curve"]
 
 
 def offset_trial(
@@ -150,4 +183,4 @@ def offset_trial(
     return out
 
 
-__all__ = ["calibration_curve", "offset_trial"]
+__all__ = ["calibration_curve", "offset_trial", "update_alignment"]

@@ -62,8 +62,30 @@ def write_calibration(
             cells.append(f"{r['peak_windowed']:.1f} / {r['peak_person']:.1f}{mark}")
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     lines.append("cells: peak windowed wrist force |F| / peak force on the person (N)")
+    lines.append("")
+    lines.append("first detection: would Algorithm 1's step correct the offset?")
+    lines.append("| direction | offset | corrective | along motion | cloth / robot on person (N) |")
+    lines.append("|---|---|---|---|---|")
+    for name, rows in curves.items():
+        for r in rows:
+            fd = r["first_detection"]
+            if fd is None:
+                continue
+            src = fd["sources"]
+            lines.append(
+                f"| {name} | {100 * r['offset']:.0f} cm | {_fmt(fd['corrective'])} | "
+                f"{_fmt(fd['along_motion'])} | {src['cloth']:.1f} / {src['robot']:.1f} |"
+            )
+    lines.append(
+        "corrective: cos(update step, way back to the true path), > 0 corrects; along motion: "
+        "cos(force, gripper motion), near 1 is drag"
+    )
     lines.append(f"wrote {out}/calibration.json and calibration.png")
     return "\n".join(lines) + "\n"
+
+
+def _fmt(value: float | None) -> str:
+    return "-" if value is None else f"{value:+.2f}"
 
 
 def _plot(curves: dict[str, list[dict[str, Any]]], config: Any, path: Path, user: str) -> None:

@@ -4,6 +4,12 @@ For each arm the simulated user moves the hand around their reach range (poses d
 profile's ``reach`` ranges with the trial's seed) while the top depth camera watches; the
 vision pipeline's hand positions feed a Gaussian mixture (BIC picks the number of components);
 the start is the heaviest component mean the gripper can reach with the grip offset added.
+For the second (left) arm the start must also be within the jacket's reach of the dressed
+side: no further than ``RigConfig.tether`` from where the right gripper ends (the perceived
+right shoulder plus the grip offset). When no component mean is, the heaviest reachable one
+is kept and the plan is marked ``blocked``: the trial then records the arm as unreachable
+instead of dragging the dressed side across the person's back.
+
 The user then moves the hand to the sampled pose whose seen hand was closest to that mean, and
 one more depth image gives the hand, elbow and shoulder of W0.
 
@@ -19,7 +25,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from dressing_sim.errors import ProbeAborted
+from dressing_sim.errors import ConfigError, ProbeAborted
 from dressing_sim.record.sink import NullSink, Sink
 from dressing_sim.scene.compose import DressingScene
 from dressing_sim.scene.human import ARM_JOINTS, arm_pose_to_qpos, set_arm_pose
@@ -138,7 +144,29 @@ def perceive(
             pose = solve_arm_pose({side: mean + offset}, model=robot_model, iterations=200)
             return pose.position_error < 0.01
 
-        index, mean = choose_start(space, reachable)
+        blocked: str | None = None
+        dressed = plans["right"].initial_path[-1] if side == "left" else None
+        if dressed is None:
+            index, mean = choose_start(space, reachable)
+        else:
+            tether = float(config.rig.tether)
+
+            def wearable(
+                mean: np.ndarray, end: np.ndarray = dressed, tether: float = tether
+            ) -> bool:
+                near = float(np.linalg.norm(mean + offset - end)) <= tether
+                return near and reachable(mean)
+
+            try:
+                index, mean = choose_start(space, wearable)
+            except ConfigError:
+                index, mean = choose_start(space, reachable)
+                gap = float(np.linalg.norm(mean + offset - dressed))
+                blocked = (
+                    f"no {side}-hand start within the jacket's reach: the nearest movement-space "
+                    f"mean puts the {side} gripper {gap:.2f} m from where the right gripper ends, "
+                    f"more than rig.tether = {tether:.2f} m"
+                )
         nearest = int(np.argmin(np.linalg.norm(points - mean, axis=1)))
         start = seen_pose[nearest]
         _place(scene, profile, side, start)
@@ -150,7 +178,9 @@ def perceive(
             raise PerceptionFailed(f"the {side} {', '.join(missing)} not found in the depth image")
         marks = {lm: np.asarray(joints[lm], dtype=float) for lm in LANDMARKS}
         path = np.array([marks["hand"], marks["elbow"], marks["shoulder"]]) + offset
-        plans[side] = ArmPlan(dict(start), path, {lm: marks[lm].tolist() for lm in LANDMARKS})
+        plans[side] = ArmPlan(
+            dict(start), path, {lm: marks[lm].tolist() for lm in LANDMARKS}, blocked
+        )
         spaces[side] = space
         samples[side] = points
         views[side] = {
@@ -166,6 +196,7 @@ def perceive(
             "start_component": index,
             "start_mean": mean.tolist(),
             "start_pose": start,
+            "blocked": blocked,
             "joint_error": {lm: float(np.linalg.norm(marks[lm] - truth[lm])) for lm in LANDMARKS},
         }
         if eyes.last_frame is not None and not isinstance(sink, NullSink):

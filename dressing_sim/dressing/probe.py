@@ -68,6 +68,9 @@ class PhysicsProbe:
         self._on_restart = on_restart
         self.executed: list[np.ndarray] = []
         """Commanded gripper positions of the current iteration, one per control tick."""
+        self.sources: list[dict[str, float]] = []
+        """Per resistance returned, in order: the normal contact force on the person from
+        the cloth and from the robot at that moment (N; see ``DressingRig.contact_sources``)."""
 
     @property
     def dim(self) -> int:
@@ -98,6 +101,7 @@ class PhysicsProbe:
         self.executed.append(here)
         if sample is None:
             return None
+        self.sources.append({k: round(v, 3) for k, v in rig.contact_sources().items()})
         return Resistance(
             point=here,
             force=sample.F_axes.copy(),

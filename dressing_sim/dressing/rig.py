@@ -151,6 +151,10 @@ class DressingRig:
             for seg in SEGMENTS
         }
         self._back_x = scene.body.x - 0.5 * scene.body.torso_depth
+        body_names = [m.body(b).name for b in range(m.nbody)]
+        self._geom_owner = np.array(
+            [_owner(body_names[int(m.geom_bodyid[g])]) for g in range(m.ngeom)], dtype=object
+        )
         self.targets = {s: self.ik.endpoint(s) for s in SIDES}
         self._anchor = {k: v.copy() for k, v in self.targets.items()}
         self.timing = Timing()
@@ -198,6 +202,24 @@ class DressingRig:
         """Magnitude of the contact force on each arm segment (N)."""
         data = self.scene.data.sensordata
         return {k: float(np.linalg.norm(data[a : a + 3])) for k, a in self._contact.items()}
+
+    def contact_sources(self) -> dict[str, float]:
+        """Normal contact force on the person split by what touches them (N): the jacket
+        ("cloth") or the robot itself ("robot"). Resistance the paper means comes through the
+        cloth; a gripper bumping the arm is also real contact, but a different event."""
+        m, d = self.scene.model, self.scene.data
+        out = {"cloth": 0.0, "robot": 0.0}
+        f6 = np.zeros(6)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            owners = ["cloth" if g < 0 else self._geom_owner[g] for g in c.geom]
+            if "person" not in owners:
+                continue
+            other = owners[1] if owners[0] == "person" else owners[0]
+            if other in out:
+                mujoco.mj_contactForce(m, d, i, f6)
+                out[other] += abs(float(f6[0]))
+        return out
 
     def tare(self, seconds: float = 0.2) -> None:
         """Hold still, average the active wrist reading and tare the pipeline on it."""
@@ -373,6 +395,17 @@ class DressingRig:
             self.targets[self.active] = here + (back - here) * (k / n)
             self.ik.step(self.targets)
             self._advance()
+            # Not checked (it is already an abort) but counted: the peaks must include it.
+            for part, v in self.person_forces().items():
+                self.peaks.person[part] = max(self.peaks.person.get(part, 0.0), v)
+
+
+def _owner(body: str) -> str:
+    if body.startswith("human/"):
+        return "person"
+    if body.startswith("robot/"):
+        return "robot"
+    return "other"
 
 
 def _fastest(model: mujoco.MjModel, data: mujoco.MjData) -> str:

@@ -129,6 +129,8 @@ class ArmPlan:
     """W0 for the gripper: hand, elbow, shoulder (as perceived) plus the grip offset (m)."""
     perceived: dict[str, list[float] | None]
     """The perceived hand, elbow and shoulder (m) or None where perception failed."""
+    blocked: str | None = None
+    """Why the arm cannot be dressed from this start (the jacket does not reach), or None."""
 
 
 def grip_offset(scene: DressingScene) -> np.ndarray:
@@ -197,6 +199,9 @@ class ArmRecord:
     peak_wrist_combined: float
     peak_person: dict[str, float]
     perceived: dict[str, list[float] | None]
+    sources: list[dict[str, float]] = field(default_factory=list)
+    """Per resistance the probe returned: normal contact force on the person from the cloth
+    and from the robot (N)."""
 
     def to_dict(self) -> dict[str, Any]:
         res = self.result
@@ -221,6 +226,7 @@ class ArmRecord:
             "peak_wrist_combined": self.peak_wrist_combined,
             "peak_person": self.peak_person,
             "perceived": self.perceived,
+            "resistance_sources": self.sources,
         }
         return out
 
@@ -291,6 +297,15 @@ def run_trial(
         if stopped is not None:
             arms.append(_skipped(side, plan, truth, f"not attempted: {stopped}"))
             continue
+        blocked = plan.blocked or _out_of_jacket_reach(rig, side, plan, config)
+        if blocked is not None:
+            sink.set_context(side=side)
+            sink.log_path("truth", truth)
+            sink.log_path("initial", plan.initial_path)
+            sink.log_text(f"{side} arm unreachable: {blocked}", level="WARN")
+            arms.append(_skipped(side, plan, truth, blocked, termination="unreachable"))
+            stopped = "unreachable"
+            continue
         arm = _dress_arm(rig, person, side, plan, truth, config, sink)
         arms.append(arm)
         if arm.termination not in ("converged", "t_max"):
@@ -349,11 +364,33 @@ def _failed(
     }
 
 
-def _skipped(side: str, plan: ArmPlan, truth: np.ndarray, why: str) -> ArmRecord:
+def _out_of_jacket_reach(
+    rig: DressingRig, side: str, plan: ArmPlan, config: TrialConfig
+) -> str | None:
+    """Would bringing the armhole to this start drag the other, dressed side of the jacket?
+
+    Checked against where the other gripper actually is, so it also catches a first arm that
+    ended away from its planned shoulder. The first arm has nothing dressed to drag.
+    """
+    if side == SIDES[0]:
+        return None
+    other = rig.targets[SIDES[0]]
+    gap = float(np.linalg.norm(plan.initial_path[0] - other))
+    if gap <= config.rig.tether:
+        return None
+    return (
+        f"the {side} start is {gap:.2f} m from the {SIDES[0]} gripper, more than "
+        f"rig.tether = {config.rig.tether:.2f} m: the jacket does not reach"
+    )
+
+
+def _skipped(
+    side: str, plan: ArmPlan, truth: np.ndarray, why: str, *, termination: str = "skipped"
+) -> ArmRecord:
     return ArmRecord(
         side,
         None,
-        "skipped",
+        termination,
         why,
         truth,
         plan.initial_path,
@@ -383,6 +420,7 @@ def _dress_arm(
     sink.log_path("truth", truth)
     sink.log_path("initial", plan.initial_path)
     executed: list[list[list[float]]] = []
+    sources: list[dict[str, float]] = []
     result: OptimisationResult | None = None
     termination, message = "converged", ""
     try:
@@ -390,6 +428,7 @@ def _dress_arm(
         w0 = plan.initial_path
         approach(rig, person, side, plan.start_pose, w0, config)
         probe = PhysicsProbe(rig, w0[0])
+        sources = probe.sources
 
         def on_iteration(t: int, path: np.ndarray, energy: float, dets: list[Any]) -> None:
             executed.append([p.tolist() for p in probe.executed])
@@ -427,6 +466,7 @@ def _dress_arm(
         rig.peaks.wrist_combined,
         dict(rig.peaks.person),
         plan.perceived,
+        sources,
     )
 
 
