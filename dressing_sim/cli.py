@@ -371,8 +371,13 @@ class TrialArgs:
     """Resistance threshold tau_f on the windowed force (N)."""
     window: int = 15
     """Force window N (samples at 100 Hz)."""
+    detect: str = "both"
+    """Resistance test: both (|F| > threshold, the paper's) or rising (F > threshold)."""
     sensor_noise: float = 0.3
     """Per-axis wrist sensor noise (N); 0 turns it off."""
+    w0_offset: float = 0.0
+    """Move W0's elbow and shoulder this far below the perceived arm (m): a controlled
+    perception error; 0-0.2."""
 
     def config(self, optimiser: str | None = None) -> Any:
         import math
@@ -395,7 +400,8 @@ class TrialArgs:
             jacket=self.jacket,
             perception=self.perception,
             sensor_noise=self.sensor_noise,
-            force=ForceConfig(threshold=self.threshold, window=self.window),
+            force=ForceConfig(threshold=self.threshold, window=self.window, detect=self.detect),
+            w0_offset=self.w0_offset,
         )
 
 

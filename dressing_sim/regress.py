@@ -67,10 +67,15 @@ class Baseline:
     perception: str = "truth"
     """"truth" (landmarks; no dependence on the trained forest) or "vision" (the full
     pipeline: its W0 errors give the optimiser real resistances to work on)."""
+    w0_offset: float = 0.0
+    """W0's elbow and shoulder moved this far below the arm (m; ``TrialConfig.w0_offset``):
+    a controlled perception error, so the curve has resistances in it."""
 
     @property
     def name(self) -> str:
         suffix = "" if self.perception == "truth" else f"-{self.perception}"
+        if self.w0_offset:
+            suffix += f"-low{round(100 * self.w0_offset)}cm"
         return f"{self.user}-{self.optimiser}{suffix}"
 
 
@@ -80,6 +85,8 @@ BASELINES: tuple[Baseline, ...] = (
     Baseline(user="user1", optimiser="sgd"),
     Baseline(user="user4", optimiser="sgd"),
     Baseline(user="user4", optimiser="adam", perception="vision"),
+    Baseline(user="user1", optimiser="adam", w0_offset=0.10),
+    Baseline(user="user1", optimiser="sgd", w0_offset=0.10),
 )
 BASELINE_NAMES: tuple[str, ...] = tuple(b.name for b in BASELINES)
 
@@ -87,7 +94,12 @@ BASELINE_NAMES: tuple[str, ...] = tuple(b.name for b in BASELINES)
 def baseline_config(b: Baseline) -> TrialConfig:
     """The trial configuration of a baseline (coarse jacket)."""
     return TrialConfig(
-        optimiser=b.optimiser, jacket="coarse", perception=b.perception, t_max=T_MAX, seed=b.seed
+        optimiser=b.optimiser,
+        jacket="coarse",
+        perception=b.perception,
+        t_max=T_MAX,
+        seed=b.seed,
+        w0_offset=b.w0_offset,
     )
 
 

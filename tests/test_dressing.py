@@ -87,6 +87,8 @@ def test_trials_file_resume_and_torn_line(tmp_path: Path, records: list[dict[str
         ({"jacket": "huge"}, "jacket"),
         ({"perception": "psychic"}, "perception"),
         ({"seed": -1}, "seed"),
+        ({"w0_offset": -0.01}, "w0_offset"),
+        ({"w0_offset": 0.5}, "w0_offset"),
     ],
 )
 def test_trial_config_errors(kwargs: dict[str, Any], field: str) -> None:
@@ -104,6 +106,8 @@ def test_trial_config_errors(kwargs: dict[str, Any], field: str) -> None:
         (["dress", "--threshold", "-1"], "threshold"),
         (["dress", "--window", "0"], "window"),
         (["dress", "--t-max", "0"], "t_max"),
+        (["dress", "--w0-offset", "0.3"], "w0_offset"),
+        (["dress", "--detect", "sideways"], "detect: unknown value 'sideways'"),
         (["dress", "--trials", "0"], "trials"),
         (["dress", "--rerun", "save", "x.txt"], "rerun"),
         (["dress", "--user-file", "/nonexistent/u.toml"], "user_file"),
@@ -211,3 +215,17 @@ def test_update_alignment_hand_computed() -> None:
     got = update_alignment(np.array([1.0, 0.0, 1.0]), down, motion)
     assert got["corrective"] == pytest.approx(-math.sqrt(0.5), abs=1e-3)
     assert update_alignment(np.zeros(3), down, motion)["corrective"] is None
+
+
+def test_w0_offset_moves_elbow_and_shoulder_below_the_arm() -> None:
+    from dressing_sim.dressing.trial import ArmPlan, _perturbed, below_arm
+
+    # Upper arm along +x: "below" is straight down; along (1, 0, 1): down and forward.
+    assert np.allclose(below_arm(np.zeros(3), np.array([1.0, 0.0, 0.0])), [0.0, 0.0, -1.0])
+    assert np.allclose(
+        below_arm(np.zeros(3), np.array([1.0, 0.0, 1.0])), [math.sqrt(0.5), 0.0, -math.sqrt(0.5)]
+    )
+    w0 = np.array([[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.6, 0.0, 0.0]])
+    moved = _perturbed(ArmPlan({}, w0, {}), 0.05).initial_path
+    assert np.array_equal(moved[0], w0[0])  # the hand stays
+    assert np.allclose(moved[1:] - w0[1:], [[0.0, 0.0, -0.05]] * 2)

@@ -180,3 +180,45 @@ def test_config_errors_name_the_field(kwargs: dict[str, float], field: str) -> N
         ForceConfig(**kwargs)  # type: ignore[arg-type]
     assert info.value.field == field
     assert field in str(info.value)
+
+
+def test_restart_on_a_sample_ignores_a_load_already_there() -> None:
+    # The cloth rests on the arm: 8 N more than at the tare, held. A new watched motion
+    # restarted on the latest sample sees no change; restarted on the tared zero it would
+    # take the held load for a step at its first sample.
+    load = WEIGHT + np.array([0.0, 0.0, 8.0])
+    pipe = _tared()
+    last = [pipe.update(load) for _ in range(30)][-1]
+    pipe.restart(last)
+    held = [pipe.update(load) for _ in range(20)]
+    assert not any(s.resistance for s in held)
+    assert max(abs(s.F) for s in held) < 1e-12
+    grown = pipe.update(load + np.array([0.0, 0.0, 6.0]))
+    assert grown.resistance and grown.F == pytest.approx(6.0)
+    np.testing.assert_allclose(grown.F_axes, [0.0, 0.0, 6.0], atol=1e-12)
+    pipe.restart(None)
+    assert pipe.update(load).resistance  # against the tared zero, 8 N > 5 N
+    np.testing.assert_allclose(pipe.tare_value, WEIGHT)  # restarting keeps the tare
+
+
+@pytest.mark.parametrize(("detect", "drop_counts"), [("both", True), ("rising", False)])
+def test_detect_mode_decides_whether_a_drop_counts(detect: str, drop_counts: bool) -> None:
+    config = ForceConfig(detect=detect)
+    pipe = _tared(config)
+    loaded = WEIGHT + np.array([0.0, 0.0, 10.0])
+    last = [pipe.update(loaded) for _ in range(30)][-1]
+    pipe.restart(last)
+    drop = pipe.update(WEIGHT)  # the load goes: F = -10 N
+    assert drop.F == pytest.approx(-10.0)
+    assert drop.resistance is drop_counts
+    assert config.exceeds(drop.F) is drop_counts
+    rise = pipe.update(loaded)  # and comes back: F = 0 over the window from the restart
+    assert rise.F == pytest.approx(0.0, abs=1e-12) and not rise.resistance
+    assert config.exceeds(6.0) and not config.exceeds(4.0)
+    assert config.exceeds(-6.0) is drop_counts
+
+
+def test_unknown_detect_mode_lists_the_valid_ones() -> None:
+    with pytest.raises(ConfigError) as err:
+        ForceConfig(detect="sideways")
+    assert err.value.field == "detect" and "both" in str(err.value) and "rising" in str(err.value)

@@ -3,7 +3,10 @@
 For each arm the simulated user moves the hand around their reach range (poses drawn from the
 profile's ``reach`` ranges with the trial's seed) while the top depth camera watches; the
 vision pipeline's hand positions feed a Gaussian mixture (BIC picks the number of components);
-the start is the heaviest component mean the gripper can reach with the grip offset added.
+the start is the heaviest component mean the gripper can reach with the grip offset added
+(IK converges, and the point is ``TrialConfig.approach`` inside the reach that the motion
+checks, ``MAX_REACH`` from the shoulder mount, so the approach from beyond the hand stays
+reachable).
 For the second (left) arm the start must also be within the jacket's reach of the dressed
 side: no further than ``RigConfig.tether`` from where the right gripper ends (the perceived
 right shoulder plus the grip offset). When no component mean is, the heaviest reachable one
@@ -25,6 +28,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from dressing_sim.dressing.motion import MAX_REACH
 from dressing_sim.errors import ConfigError, ProbeAborted
 from dressing_sim.record.sink import NullSink, Sink
 from dressing_sim.scene.compose import DressingScene
@@ -115,6 +119,12 @@ def perceive(
     from dressing_sim.scene.robot import load_baxter_spec
 
     robot_model = load_baxter_spec().compile()
+    robot_data = mujoco.MjData(robot_model)
+    mujoco.mj_forward(robot_model, robot_data)
+    mounts = {s: robot_data.xpos[robot_model.body(f"{s}_upper_shoulder").id].copy() for s in SIDES}
+    # The approach starts config.approach beyond the hand and the optimiser moves waypoints
+    # from there, so a start is kept that far inside the reach the motion checks.
+    reach = MAX_REACH - float(config.approach)
     plans: dict[str, ArmPlan] = {}
     summary: dict[str, Any] = {"mode": config.perception}
     spaces: dict[str, MovementSpace] = {}
@@ -141,6 +151,8 @@ def perceive(
         space = fit_movement_space(points, seed=config.seed)
 
         def reachable(mean: np.ndarray, side: str = side) -> bool:
+            if float(np.linalg.norm(mean + offset - mounts[side])) > reach:
+                return False
             pose = solve_arm_pose({side: mean + offset}, model=robot_model, iterations=200)
             return pose.position_error < 0.01
 

@@ -40,6 +40,7 @@ class Snapshot:
         self.ik_q = rig.ik.configuration.q.copy()
         self.targets = {k: v.copy() for k, v in rig.targets.items()}
         self.progress = rig.person.progress
+        self.last_sample = rig.last_sample
 
     def restore(self, rig: DressingRig) -> None:
         m, d = rig.scene.model, rig.scene.data
@@ -48,6 +49,7 @@ class Snapshot:
         rig.ik.configuration.update(self.ik_q.copy())
         rig.targets = {k: v.copy() for k, v in self.targets.items()}
         rig.person.progress = self.progress
+        rig.last_sample = self.last_sample
 
 
 class PhysicsProbe:

@@ -229,11 +229,17 @@ class DressingRig:
             self._advance()
             readings.append(self.reading(self.active))
         self.pipeline.tare(np.array(readings))
-        self._tare_readings = np.array(readings)
+        self.last_sample = None
 
     def restart_window(self) -> None:
-        """Empty the detection window, keeping the tare (before a new watched motion)."""
-        self.pipeline.tare(self._tare_readings)
+        """Empty the detection window before a new watched motion, keeping the tare.
+
+        The latest sample is the reference, so a load already on the wrist (the jacket resting
+        on the arm after the previous detection) is not taken for a new resistance. Restarting
+        on the tared zero instead made every motion that began in contact detect at its first
+        sample, and Algorithm 1 then pushed a waypoint again and again within one segment.
+        """
+        self.pipeline.restart(self.last_sample)
 
     # -- stepping --------------------------------------------------------------------------
 
@@ -368,14 +374,14 @@ class DressingRig:
             for k in range(1, n + 1):
                 self.targets[self.active] = start + (goal - start) * (k / n)
                 sample = self.tick()
-                if watch and abs(sample.F) > limit:
+                if watch and self.force_config.exceeds(sample.F, limit):
                     return sample
             settle = round(self.motion.settle_time * self.motion.control_rate)
             for _ in range(settle):
                 if np.linalg.norm(self.gripper(self.active) - goal) < self.motion.arrive_tolerance:
                     break
                 sample = self.tick()
-                if watch and abs(sample.F) > limit:
+                if watch and self.force_config.exceeds(sample.F, limit):
                     return sample
         except SafetyAbort:
             self._back_off(start)

@@ -77,6 +77,10 @@ class TrialConfig:
     rig: RigConfig = field(default_factory=RigConfig)
     fault: FaultConfig = field(default_factory=FaultConfig)
     """An injected fault, for robustness tests (none by default)."""
+    w0_offset: float = 0.0
+    """Moves W0's elbow and shoulder waypoints this far below the perceived upper arm (m),
+    perpendicular to it; the hand stays. A controlled perception error (the arm seen too low)
+    for perturbation studies and regression baselines; 0-0.2, 0 (off) by default."""
 
     def __post_init__(self) -> None:
         if self.optimiser not in RULES:
@@ -90,6 +94,7 @@ class TrialConfig:
         _check("sensor_noise", self.sensor_noise, 0.0, 5.0)
         _check("approach", self.approach, 0.02, 0.3)
         _check("settle", self.settle, 0.0, 10.0)
+        _check("w0_offset", self.w0_offset, 0.0, 0.2)
         if (
             isinstance(self.t_max, bool)
             or not isinstance(self.t_max, int)
@@ -107,6 +112,7 @@ class TrialConfig:
             threshold=f.threshold,
             noise_std=self.sensor_noise,
             noise_seed=self.seed,
+            detect=f.detect,
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -284,6 +290,8 @@ def run_trial(
         # Nothing was dressed: the trial is recorded as failed and the experiment goes on.
         return _failed(profile, config, trial, err, time.perf_counter() - t0)
     plans: dict[str, ArmPlan] = perception.plans
+    if config.w0_offset > 0.0:
+        plans = {k: _perturbed(v, config.w0_offset) for k, v in plans.items()}
     rig.fault = FaultInjector(config.fault)
     if not isinstance(sink, NullSink):
         sink.log_model(scene.model)
@@ -337,6 +345,24 @@ def run_trial(
         "timing": rig.timing.to_dict(),
     }
     return record
+
+
+def below_arm(elbow: np.ndarray, shoulder: np.ndarray) -> np.ndarray:
+    """Unit vector perpendicular to the upper arm (elbow -> shoulder), pointing down."""
+    axis = np.asarray(shoulder, dtype=float) - np.asarray(elbow, dtype=float)
+    axis = axis / max(float(np.linalg.norm(axis)), 1e-9)
+    down = np.array([0.0, 0.0, -1.0])
+    v = down - (down @ axis) * axis
+    return v / max(float(np.linalg.norm(v)), 1e-9)
+
+
+def _perturbed(plan: ArmPlan, offset: float) -> ArmPlan:
+    """The plan with W0's elbow and shoulder moved ``offset`` below the perceived upper arm."""
+    from dataclasses import replace
+
+    w0 = plan.initial_path.copy()
+    w0[1:] += offset * below_arm(w0[-2], w0[-1])
+    return replace(plan, initial_path=w0)
 
 
 def _failed(

@@ -19,11 +19,16 @@ Conventions
   and ``Δg(t) = g(t) - g(t-1)``, over a moving window of the last N samples
   ``F = Σ Δf = f(t) - f(t-N)`` and ``(Fx, Fy, Fz) = Σ Δg = g(t) - g(t-N)``. The sums
   telescope, so F detects a *change* of force within N samples (0.15 s at 100 Hz), not
-  a sustained load. Resistance when ``|F| > threshold`` (tau_f). The telescoped form is
-  what is computed: it is exact up to one rounding and does not drift.
+  a sustained load. Resistance when ``|F| > threshold`` (tau_f), or with ``detect="rising"``
+  only when ``F > threshold``. The telescoped form is what is computed: it is exact up to
+  one rounding and does not drift.
 * Warm-up. Right after a tare the window is empty; the value before the first sample is
   the tared zero (``g = 0``, ``f = 0``), so a step straight after a tare is detected at
   its first sample. Before any tare, the tare is zero.
+* Restart. :meth:`ForcePipeline.restart` empties the window before a new watched motion and
+  takes a given sample (normally the latest) as the value before the next one, so a load
+  that is already there (the cloth resting on the arm) is not a change; restarting with no
+  sample falls back to the tared zero.
 * Noise. Optional seeded white Gaussian noise (``noise_std`` per axis) is added to every
   reading, including the readings given to :meth:`ForcePipeline.tare`, because MuJoCo's
   sensor ``noise`` attribute does not change readings. Same seed and inputs give bitwise
@@ -42,9 +47,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from dressing_sim.errors import ConfigError, SimulationUnstable
+from dressing_sim.errors import ConfigError, InvalidName, SimulationUnstable
 
 FloatArray = NDArray[np.float64]
+
+#: Values of ``ForceConfig.detect``.
+DETECT_MODES: tuple[str, ...] = ("both", "rising")
 
 #: Per-axis noise (N, standard deviation) of a realistic wrist force/torque sensor on a
 #: moving arm. Basis (approximate): commercial 6-axis wrist sensors specify about 0.03-0.1 N
@@ -89,6 +97,9 @@ class ForceConfig:
     most 100. See NOISE_LEVEL for a realistic value."""
     noise_seed: int = 0
     """Seed of the noise generator (dimensionless); an integer >= 0."""
+    detect: str = "both"
+    """Which changes count as resistance: "both" (|F| > threshold, the paper's test, so a
+    force that drops also counts) or "rising" (F > threshold: only a growing force)."""
 
     def __post_init__(self) -> None:
         _check_real("rate_hz", self.rate_hz, 1.0, 1000.0, "Hz")
@@ -96,6 +107,13 @@ class ForceConfig:
         _check_real("threshold", self.threshold, math.ulp(0.0), math.inf, "N (> 0)")
         _check_real("noise_std", self.noise_std, 0.0, 100.0, "N")
         _check_int("noise_seed", self.noise_seed, 0, None)
+        if self.detect not in DETECT_MODES:
+            raise InvalidName("detect", str(self.detect), DETECT_MODES)
+
+    def exceeds(self, F: float, limit: float | None = None) -> bool:
+        """Is a windowed value F a resistance against ``limit`` (default: the threshold)?"""
+        limit = self.threshold if limit is None else limit
+        return F > limit if self.detect == "rising" else abs(F) > limit
 
     @property
     def dt(self) -> float:
@@ -157,6 +175,8 @@ class ForcePipeline:
         self.config = config
         self._rng = np.random.default_rng(config.noise_seed)
         self._tare: FloatArray = np.zeros(3)
+        self._ref_g: FloatArray = np.zeros(3)
+        self._ref_f = 0.0
         self._reset()
 
     # -- state -------------------------------------------------------------------------
@@ -214,6 +234,15 @@ class ForcePipeline:
         """
         arr = self._noisy(self._as_readings(readings, "readings"))
         self._tare = arr.mean(axis=0)
+        self.restart(None)
+
+    def restart(self, reference: ForceSample | None) -> None:
+        """Empty the window, keeping the tare; ``reference`` (a sample of this pipeline, or
+        None for the tared zero) is the value before the next sample."""
+        if reference is None:
+            self._ref_g, self._ref_f = np.zeros(3), 0.0
+        else:
+            self._ref_g, self._ref_f = np.asarray(reference.g, dtype=float).copy(), reference.f
         self._reset()
 
     def update(self, reading: ArrayLike) -> ForceSample:
@@ -257,17 +286,19 @@ class ForcePipeline:
         self._reading[a:b] = reading
         self._g[a:b] = g
         self._f[a:b] = f
-        # Values N samples back; before the first sample they are the tared zero.
+        # Values N samples back; before the first sample, the reference (the tared zero
+        # unless restarted on a sample).
         back = np.arange(a, b) - n
         past = back >= 0
-        f_back = np.zeros(k)
-        g_back = np.zeros((k, 3))
+        f_back = np.full(k, self._ref_f)
+        g_back = np.tile(self._ref_g, (k, 1))
         f_back[past] = self._f[back[past]]
         g_back[past] = self._g[back[past]]
         F = f - f_back
         self._F[a:b] = F
         self._F_axes[a:b] = g - g_back
-        self._resistance[a:b] = np.abs(F) > self.config.threshold
+        level = F if self.config.detect == "rising" else np.abs(F)
+        self._resistance[a:b] = level > self.config.threshold
         self._n = b
 
     def _slice(self, a: int, b: int) -> dict[str, np.ndarray]:
