@@ -30,7 +30,14 @@ import numpy as np
 from dressing_sim.dressing.person import PersonFollower
 from dressing_sim.dressing.probe import Snapshot
 from dressing_sim.dressing.rig import SafetyAbort
-from dressing_sim.dressing.trial import TrialConfig, approach, grip_offset, jacket_on, make_rig
+from dressing_sim.dressing.trial import (
+    TrialConfig,
+    approach,
+    below_arm,
+    grip_offset,
+    jacket_on,
+    make_rig,
+)
 from dressing_sim.errors import ConfigError, ProbeAborted
 from dressing_sim.scene.compose import SceneOptions, build_scene
 from dressing_sim.users import UserProfile
@@ -39,12 +46,7 @@ from dressing_sim.users.truth import ArmKinematics, ground_truth_path
 
 def _below_arm(truth: np.ndarray) -> np.ndarray:
     """Unit vector perpendicular to the path's last third (the upper arm), pointing down."""
-    n = len(truth)
-    axis = truth[-1] - truth[(2 * n) // 3]
-    axis = axis / max(float(np.linalg.norm(axis)), 1e-9)
-    down = np.array([0.0, 0.0, -1.0])
-    v = down - (down @ axis) * axis
-    return v / max(float(np.linalg.norm(v)), 1e-9)
+    return below_arm(truth[(2 * len(truth)) // 3], truth[-1])
 
 
 def _cos(a: np.ndarray, b: np.ndarray) -> float | None:

@@ -157,7 +157,8 @@ def perceive(
             return pose.position_error < 0.01
 
         blocked: str | None = None
-        dressed = plans["right"].initial_path[-1] if side == "left" else None
+        # The second arm: where the first arm's gripper ends (its perceived shoulder).
+        dressed = plans[SIDES[0]].initial_path[-1] if k > 0 else None
         if dressed is None:
             index, mean = choose_start(space, reachable)
         else:
