@@ -1,0 +1,47 @@
+"""Physics fidelity: the paper's premise that force grows with the path's offset.
+
+Regenerate the figures in the README with ``dressing-sim calibrate --user user1 --offsets 0 0.03
+0.06 0.09``; this test runs the downward curve only (coarse jacket, landmark perception).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+from dressing_sim.dressing.calibrate import calibration_curve
+from dressing_sim.dressing.trial import TrialConfig
+from dressing_sim.users import builtin_user
+
+CONFIG = TrialConfig(jacket="coarse", perception="truth")
+
+
+@pytest.fixture(scope="module")
+def down() -> list[dict[str, Any]]:
+    return calibration_curve(
+        builtin_user("user1"), [0.0, 0.03, 0.06], CONFIG, direction=np.array([0.0, 0.0, -1.0])
+    )
+
+
+def test_zero_offset_path_stays_under_the_threshold(down: list[dict[str, Any]]) -> None:
+    assert down[0]["first_detection"] is None
+    assert down[0]["peak_windowed"] < CONFIG.force.threshold
+    assert down[0]["status"] == "ok"
+
+
+def test_force_grows_with_the_offset_below_the_arm(down: list[dict[str, Any]]) -> None:
+    peaks = [row["peak_windowed"] for row in down]
+    assert peaks == sorted(peaks) and peaks[-1] > 2 * CONFIG.force.threshold
+    assert all(row["first_detection"] is not None for row in down[1:])
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="known: below the arm the detected force is drag along the motion, and the paper's "
+    "update moves the path further down (README: What the physics does)",
+)
+def test_first_update_below_the_arm_points_back_to_the_path(down: list[dict[str, Any]]) -> None:
+    for row in down[1:]:
+        assert row["first_detection"]["corrective"] > 0.0
