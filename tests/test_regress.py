@@ -200,6 +200,8 @@ def test_committed_baselines_are_well_formed() -> None:
 # ------------------------------------------------------------------------------ real physics
 
 PHYSICS_BASELINE = "user1-adam"
+RESISTING_BASELINE = "user1-sgd-low10cm"
+"""W0 10 cm below the arm: its golden curve has a resistance, so tau_f decides it."""
 STALE = f"are the golden curves stale? run `{regress.COMMAND}`"
 
 
@@ -241,13 +243,11 @@ def test_check_passes_unchanged_and_fails_with_a_heavier_jacket(
 
 @pytest.mark.slow
 def test_check_fails_with_a_lower_force_threshold(tmp_path: Path) -> None:
-    doc = regress.load_baselines(names=[PHYSICS_BASELINE])[PHYSICS_BASELINE]
-    if not any(e > 0 for arm in doc["arms"].values() for e in arm["golden"]["energies"]):
-        # tau_f only decides which forces count as resistance; with none in the golden run
-        # the trial is the same at 3.5 N (measured), and the jacket test stands in.
-        pytest.skip("the golden run meets no resistance, so tau_f cannot change it")
+    doc = regress.load_baselines(names=[RESISTING_BASELINE])[RESISTING_BASELINE]
+    # tau_f only decides which forces count as resistance: the golden run must have one.
+    assert any(e > 0 for arm in doc["arms"].values() for e in arm["golden"]["energies"])
     report = regress.check(
-        out=tmp_path, names=[PHYSICS_BASELINE], jobs=1, config_override=_lower_threshold
+        out=tmp_path, names=[RESISTING_BASELINE], jobs=1, config_override=_lower_threshold
     )
     assert not report.ok, report.text
     assert not any(r.quantity.startswith("config.") for r in report.failures)
