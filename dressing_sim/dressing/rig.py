@@ -114,6 +114,10 @@ class Peaks:
     def person_max(self) -> float:
         return max(self.person.values(), default=0.0)
 
+    def note_person(self, forces: Mapping[str, float]) -> None:
+        for part, v in forces.items():
+            self.person[part] = max(self.person.get(part, 0.0), v)
+
 
 class DressingRig:
     """Robot, person and sensing of one scene, advanced one control tick at a time."""
@@ -276,8 +280,7 @@ class DressingRig:
         tier = self.safety.check(sample.F, forces)
         self.peaks.wrist_windowed = max(self.peaks.wrist_windowed, abs(sample.F))
         self.peaks.wrist_combined = max(self.peaks.wrist_combined, sample.f)
-        for k, v in forces.items():
-            self.peaks.person[k] = max(self.peaks.person.get(k, 0.0), v)
+        self.peaks.note_person(forces)
         self.ticks += 1
         self.last_sample = sample
         self._log(sample, forces)
@@ -402,8 +405,7 @@ class DressingRig:
             self.ik.step(self.targets)
             self._advance()
             # Not checked (it is already an abort) but counted: the peaks must include it.
-            for part, v in self.person_forces().items():
-                self.peaks.person[part] = max(self.peaks.person.get(part, 0.0), v)
+            self.peaks.note_person(self.person_forces())
 
 
 def _owner(body: str) -> str:

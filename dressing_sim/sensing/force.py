@@ -110,10 +110,14 @@ class ForceConfig:
         if self.detect not in DETECT_MODES:
             raise InvalidName("detect", str(self.detect), DETECT_MODES)
 
+    def level(self, F: ArrayLike) -> FloatArray:
+        """What the threshold is compared with: F itself ("rising") or |F| ("both")."""
+        F = np.asarray(F, dtype=np.float64)
+        return F if self.detect == "rising" else np.abs(F)
+
     def exceeds(self, F: float, limit: float | None = None) -> bool:
         """Is a windowed value F a resistance against ``limit`` (default: the threshold)?"""
-        limit = self.threshold if limit is None else limit
-        return F > limit if self.detect == "rising" else abs(F) > limit
+        return bool(self.level(F) > (self.threshold if limit is None else limit))
 
     @property
     def dt(self) -> float:
@@ -297,8 +301,7 @@ class ForcePipeline:
         F = f - f_back
         self._F[a:b] = F
         self._F_axes[a:b] = g - g_back
-        level = F if self.config.detect == "rising" else np.abs(F)
-        self._resistance[a:b] = level > self.config.threshold
+        self._resistance[a:b] = self.config.level(F) > self.config.threshold
         self._n = b
 
     def _slice(self, a: int, b: int) -> dict[str, np.ndarray]:
