@@ -5,6 +5,9 @@ Regenerate the README table with ``python experiments/second_arm_reach.py --step
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -70,3 +73,29 @@ def test_bad_arguments_name_the_field(kwargs: dict[str, object], field: str) -> 
     args: dict[str, object] = {"tether": TETHER, "grip_offset": OFFSET, **kwargs}
     with pytest.raises(ConfigError, match=field):
         second_arm_reach(builtin_user("user1"), **args)  # type: ignore[arg-type]
+
+
+@pytest.fixture(scope="module")
+def hammerlock() -> dict[str, Any]:
+    from dressing_sim.dressing.trial import TrialConfig, run_trial
+    from dressing_sim.users import load_profile
+
+    root = Path(__file__).resolve().parents[1]
+    profile = load_profile(root / "experiments" / "profiles" / "user1-hammerlock.toml")
+    config = TrialConfig(jacket="coarse", perception="truth", t_max=2)
+    return run_trial(profile, config)
+
+
+def test_hammerlock_start_is_within_the_jacket_reach(hammerlock: dict[str, Any]) -> None:
+    left = hammerlock["arms"][1]
+    assert left["side"] == "left" and left["termination"] != "unreachable"
+    assert hammerlock["perception"]["left"]["blocked"] is None
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the hammerlock forearm lies in the jacket's plane: the left armhole does not thread "
+    "(README, 'The second arm'); this flags the day it does",
+)
+def test_hammerlock_left_armhole_goes_on(hammerlock: dict[str, Any]) -> None:
+    assert hammerlock["arms"][1]["jacket_on"]["on"]
