@@ -89,7 +89,7 @@ def second_arm_reach(
     kin = ArmKinematics(profile)
     body = profile.body
     end = kin.landmarks(first, {})["shoulder"] + offset
-    back_x = body.x - 0.5 * body.torso_depth
+    back_x = body.back_x
     own_half = 1.0 if second == "left" else -1.0  # the person's left is +y
 
     def scan(ranges: dict[str, tuple[float, float]]) -> ReachResult:
@@ -97,7 +97,7 @@ def second_arm_reach(
         for joint in SCAN_JOINTS:
             lo, hi = ranges.get(joint, (0.0, 0.0))
             n = max(1, math.floor(math.degrees(hi - lo) / step_deg + 1e-9) + 1)
-            axes.append(np.linspace(lo, hi, n) if n > 1 else np.array([lo]))
+            axes.append(np.linspace(lo, hi, n))
         best: tuple[float, dict[str, float], tuple[float, float, float]] = (
             math.inf,
             {},

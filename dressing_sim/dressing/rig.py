@@ -154,7 +154,7 @@ class DressingRig:
             for s in SIDES
             for seg in SEGMENTS
         }
-        self._back_x = scene.body.x - 0.5 * scene.body.torso_depth
+        self._back_x = scene.body.back_x
         body_names = [m.body(b).name for b in range(m.nbody)]
         self._geom_owner = np.array(
             [_owner(body_names[int(m.geom_bodyid[g])]) for g in range(m.ngeom)], dtype=object

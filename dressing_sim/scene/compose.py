@@ -148,7 +148,7 @@ def _jacket_origin(body: HumanBody, options: SceneOptions, jopts: JacketOptions)
     if abs(body.yaw) > 1e-9:
         # The jacket sheet is generated in the world y-z plane (identity flexcomp pose).
         raise ConfigError("yaw", "the dressing scene needs a person facing +x (yaw 0)")
-    back = body.x - 0.5 * body.torso_depth
+    back = body.back_x
     z_hold = body.shoulder_height + options.hold_above_shoulder
     # build_jacket centres the pattern's bounding box at the origin.
     return np.array([back - options.hold_behind_back, body.y, z_hold - 0.5 * jopts.height])

@@ -279,6 +279,11 @@ class HumanBody:
         values.update(overrides)
         return cls(**values)
 
+    @property
+    def back_x(self) -> float:
+        """World x of the plane of the person's back (m): they face +x."""
+        return self.x - 0.5 * self.torso_depth
+
     def joint_range(self, joint: str) -> tuple[float, float]:
         """The (lo, hi) range in rad of one of ``ARM_JOINTS``."""
         if joint not in ARM_JOINTS:
