@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import subprocess
@@ -16,11 +17,16 @@ from dressing_sim.scene.compose import SceneOptions, build_scene
 from dressing_sim.scene.human import HumanBody, arm_pose_to_qpos, set_arm_pose
 from dressing_sim.vision.depth import CameraConfig, capture_depth
 from dressing_sim.vision.forest import (
+    BG_DEPTH,
     BodyPartForest,
     ForestConfig,
     LabelledFrame,
+    foreground_mask,
+    make_offsets,
     make_training_set,
     pixel_accuracy,
+    pixel_features,
+    prepared_depth,
     train_forest,
 )
 from dressing_sim.vision.parts import PART_INDEX, ROBOT, label_frame
@@ -256,3 +262,43 @@ def test_save_load_roundtrip(forest, held_out, tmp_path) -> None:  # type: ignor
     forest.save(tmp_path / model_filename(SMALL, 0))  # the cache file load_or_train looks for
     est = PoseEstimator.load_or_train(tmp_path, config=SMALL, seed=0)
     np.testing.assert_array_equal(est.forest.predict(frame), forest.predict(frame))
+
+
+def _plain_features(frame, image, rows, cols, u, v):  # type: ignore[no-untyped-def]
+    """The depth-comparison features written out directly, as the forest was trained on."""
+    h, w = image.shape
+    d = image[rows, cols].astype(np.float64)
+
+    def at(off):  # type: ignore[no-untyped-def]
+        out = np.full((len(rows), off.shape[0]), BG_DEPTH, dtype=np.float32)
+        for k, (dr, dc) in enumerate(off):
+            pr = rows + np.rint(dr * (frame.fy / d)).astype(np.int64)
+            pc = cols + np.rint(dc * (frame.fx / d)).astype(np.int64)
+            ok = (pr >= 0) & (pr < h) & (pc >= 0) & (pc < w)
+            out[ok, k] = image[pr[ok], pc[ok]]
+        return out
+
+    pos = np.stack([d, (cols - frame.cx) * d / frame.fx, -(rows - frame.cy) * d / frame.fy], axis=1)
+    return np.concatenate([at(u) - at(v), pos.astype(np.float32)], axis=1)
+
+
+def test_pixel_features_equal_the_plain_formula(held_out) -> None:  # type: ignore[no-untyped-def]
+    # A real frame with the default offsets, then every pixel of a random close-up frame
+    # (image borders, offsets up to 40 pixels off the image) with long offsets.
+    frame = held_out[0].frame
+    fg = foreground_mask(frame)
+    rows, cols = np.nonzero(fg)
+    image = prepared_depth(frame, fg)
+    u, v = make_offsets(200, 0.45, seed=0)
+    assert 0.3 < float(np.mean(~np.any(v != 0.0, axis=1))) < 0.7  # both kinds are present
+    got = pixel_features(frame, image, rows, cols, u, v)
+    np.testing.assert_array_equal(got, _plain_features(frame, image, rows, cols, u, v))
+
+    rng = np.random.default_rng(5)
+    depth = rng.uniform(0.3, 2.0, frame.depth.shape).astype(np.float32)
+    close = dataclasses.replace(frame, depth=depth)
+    rows, cols = np.indices(depth.shape).reshape(2, -1)
+    u, v = make_offsets(24, 1.5, seed=1)
+    got = pixel_features(close, depth, rows, cols, u, v)
+    assert np.any(got[:, :24] == 0.0) and np.any(np.abs(got[:, :24]) > 1.0)
+    np.testing.assert_array_equal(got, _plain_features(close, depth, rows, cols, u, v))

@@ -147,21 +147,47 @@ def pixel_features(
     u: FloatArray,
     v: FloatArray,
 ) -> NDArray[np.float32]:
-    """(n, K + 3) features of the pixels (rows, cols) of ``image`` (depth, BG on background)."""
+    """(n, K + 3) features of the pixels (rows, cols) of ``image`` (depth, BG on background).
+
+    Feature k is ``image[p + u_k / d] - image[p + v_k / d]`` (offsets scaled by the pixel's
+    depth ``d``, rounded to the nearest pixel; probes off the image read ``BG_DEPTH``), then
+    the depth and the camera-frame x, y of the pixel. This runs for every foreground pixel of
+    every frame perception sees, so it avoids the work that cannot change a value: a zero
+    ``v`` probes the pixel itself, and indices fit in 32 bits when the largest probe does.
+    The values are the same as the plain formula's, bit for bit (``tests/test_vision.py``).
+    """
     h, w = image.shape
     d = image[rows, cols].astype(np.float64)
     flat = np.concatenate([image.ravel(), np.array([BG_DEPTH], dtype=np.float32)])
     outside = h * w  # index of the BG sentinel
+    sy = (frame.fy / d)[:, None]
+    sx = (frame.fx / d)[:, None]
+    reach = max(float(np.abs(u).max(initial=0.0)), float(np.abs(v).max(initial=0.0)))
+    small = len(d) == 0 or reach * max(frame.fx, frame.fy) / float(d.min()) + h + w < 2**30
+    itype = np.int32 if small else np.int64
+    r0 = rows.astype(itype)[:, None]
+    c0 = cols.astype(itype)[:, None]
+    utype = np.uint32 if small else np.uint64
 
     def probe(off: FloatArray) -> NDArray[np.float32]:
-        pr = rows[:, None] + np.rint(off[None, :, 0] * (frame.fy / d)[:, None]).astype(np.int64)
-        pc = cols[:, None] + np.rint(off[None, :, 1] * (frame.fx / d)[:, None]).astype(np.int64)
-        inside = (pr >= 0) & (pr < h) & (pc >= 0) & (pc < w)
-        idx = np.where(inside, pr * w + pc, outside)
-        return flat[idx]
+        pr = np.rint(off[None, :, 0] * sy).astype(itype)
+        pr += r0
+        pc = np.rint(off[None, :, 1] * sx).astype(itype)
+        pc += c0
+        # A negative index wraps to a huge unsigned one, so one comparison checks both ends.
+        inside = pr.view(utype) < h
+        inside &= pc.view(utype) < w
+        pr *= w
+        pr += pc
+        np.putmask(pr, ~inside, outside)
+        return flat.take(pr)
 
-    out = np.empty((len(rows), u.shape[0] + 3), dtype=np.float32)
-    out[:, : u.shape[0]] = probe(u) - probe(v)
+    k = u.shape[0]
+    moving = np.any(v != 0.0, axis=1)
+    out = np.empty((len(rows), k + 3), dtype=np.float32)
+    out[:, :k] = probe(u)
+    out[:, np.flatnonzero(moving)] -= probe(v[moving])
+    out[:, np.flatnonzero(~moving)] -= image[rows, cols][:, None]
     out[:, -3] = d
     out[:, -2] = (cols - frame.cx) * d / frame.fx
     out[:, -1] = -(rows - frame.cy) * d / frame.fy
