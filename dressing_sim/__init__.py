@@ -31,6 +31,7 @@ from dressing_sim.optim.rules import (
     RMSProp,
     UpdateRule,
     make_rule,
+    resolve_rule,
 )
 from dressing_sim.synthetic.dataset import PathPair, generate_pairs, load_pairs, save_pairs
 from dressing_sim.synthetic.oracle import DistanceOracle
@@ -63,5 +64,6 @@ __all__ = [
     "load_pairs",
     "make_rule",
     "optimise_path",
+    "resolve_rule",
     "save_pairs",
 ]

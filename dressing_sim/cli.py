@@ -354,7 +354,8 @@ class TrialArgs:
     """Options of a dressing trial."""
 
     optimiser: str = "adam"
-    """Update rule: adam, sgd, momentum, adagrad or rmsprop."""
+    """Update rule: adam, sgd, momentum, adagrad, rmsprop, or your own as MODULE:CLASS or
+    FILE.py:CLASS."""
     learning_rate: float = 0.02
     """Learning rate of the rule (m)."""
     t_max: int = 8
@@ -468,7 +469,9 @@ class Dress:
         out = ensure_dir(self.out)
         sink = _rerun_sink(self.rerun, f"dress {profile.name}")
         save_config(
-            out, {"user": profile.to_dict(), "trial": config.to_dict(), "trials": self.trials}
+            out,
+            {"user": profile.to_dict(), "trial": config.to_dict(), "trials": self.trials},
+            rules=[config.optimiser],
         )
         _run_and_summarise(
             [profile],
@@ -493,6 +496,9 @@ class Experiment:
     """Trials per user (and rule)."""
     compare_optimisers: bool = False
     """Run all five update rules on the same users and seeds (a physics Table I)."""
+    extra_optimisers: tuple[str, ...] = ()
+    """Your own update rules (MODULE:CLASS or FILE.py:CLASS), run on the same users and seeds
+    after the others."""
     jobs: int = 0
     """Worker processes (0: one per core)."""
     out: Path = Path("results/experiment")
@@ -510,6 +516,7 @@ class Experiment:
 
         profiles = [_profile(u, None) for u in self.users]
         names = tuple(RULES) if self.compare_optimisers else (self.trial.optimiser,)
+        names += tuple(n for n in self.extra_optimisers if n not in names)
         configs = [self.trial.config(n) for n in names]
         out = ensure_dir(self.out)
         sink = _rerun_sink(self.rerun, "experiment")
@@ -521,8 +528,9 @@ class Experiment:
                 "trial": configs[0].to_dict(),
                 "trials": self.trials,
             },
+            rules=names,
         )
-        title = "Physics Table I: update rules" if self.compare_optimisers else "Table II"
+        title = "Physics Table I: update rules" if len(names) > 1 else "Table II"
         _run_and_summarise(profiles, configs, self.trials, out, self.jobs, self.resume, sink, title)
         return 0
 

@@ -251,8 +251,14 @@ def write_summary(records: Sequence[dict[str, Any]], out: Path, title: str) -> s
     return table
 
 
-def save_config(out: Path, payload: dict[str, Any]) -> None:
-    write_json_atomic(out / "config.json", {**payload, **provenance()})
+def save_config(out: Path, payload: dict[str, Any], rules: Sequence[str] = ()) -> None:
+    """Write the resolved config; your own update rules are saved with their code's SHA-256."""
+    from dressing_sim.optim.rules import rule_source
+
+    own = [src for r in rules if (src := rule_source(r)) is not None]
+    write_json_atomic(
+        out / "config.json", {**payload, **({"own_rules": own} if own else {}), **provenance()}
+    )
 
 
 def progress_bar(total: int, desc: str) -> Any:

@@ -31,7 +31,7 @@ from dressing_sim.dressing.probe import PhysicsProbe, Snapshot
 from dressing_sim.dressing.rig import DressingRig, RigConfig
 from dressing_sim.errors import ConfigError, InvalidName, ProbeAborted
 from dressing_sim.optim.algorithm import OptimisationResult, OptimiserConfig, optimise_path
-from dressing_sim.optim.rules import RULES, make_rule
+from dressing_sim.optim.rules import make_rule, resolve_rule
 from dressing_sim.record.sink import NullSink, Sink
 from dressing_sim.scene.compose import JACKET_RESOLUTIONS, DressingScene, SceneOptions, build_scene
 from dressing_sim.scene.jacket import vertex_positions
@@ -50,7 +50,8 @@ class TrialConfig:
     """Everything that decides a trial besides the user."""
 
     optimiser: str = "adam"
-    """Update rule: adam, sgd, momentum, adagrad or rmsprop."""
+    """Update rule: adam, sgd, momentum, adagrad, rmsprop, or your own as MODULE:CLASS or
+    FILE.py:CLASS (see :func:`dressing_sim.optim.rules.resolve_rule`)."""
     learning_rate: float = 0.02
     """Learning rate of the update rule (m per unit step; for Adam about the first step
     per axis); 1e-4-0.2."""
@@ -83,8 +84,7 @@ class TrialConfig:
     for perturbation studies and regression baselines; 0-0.2, 0 (off) by default."""
 
     def __post_init__(self) -> None:
-        if self.optimiser not in RULES:
-            raise InvalidName("optimiser", self.optimiser, RULES)
+        resolve_rule(self.optimiser, "optimiser")
         if self.jacket not in JACKET_RESOLUTIONS:
             raise InvalidName("jacket", self.jacket, JACKET_RESOLUTIONS)
         if self.perception not in PERCEPTION_MODES:

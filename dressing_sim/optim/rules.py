@@ -15,12 +15,23 @@ detections leaves the state unchanged. For the baselines this means:
   mean, i.e. ``G^{t-1}`` plus the mean squared force of the iteration.
 - RMSProp carries the mean square ``v``: ``v(n) = rho * v^{t-1} + (1 - rho) * g(n)^2``.
 - Adam carries ``m`` and ``v`` and corrects their bias with the iteration counter ``t``.
+
+Your own rule is a frozen, keyword-only dataclass subclass of :class:`UpdateRule` in any
+module or ``.py`` file; every command that takes a rule name also takes ``MODULE:CLASS`` or
+``FILE.py:CLASS`` (:func:`resolve_rule`). ``experiments/rules/nesterov.py`` is an example.
 """
 
 from __future__ import annotations
 
+import hashlib
+import importlib
+import importlib.util
+import inspect
+import sys
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, fields
+from pathlib import Path
+from types import ModuleType
 from typing import ClassVar
 
 import numpy as np
@@ -185,16 +196,99 @@ RULES: dict[str, type[UpdateRule]] = {
 """The built-in rules by name, in the order of the paper's Table I."""
 
 
-def make_rule(name: str, **hyperparameters: float | bool) -> UpdateRule:
-    """Build a rule by name; hyperparameters the rule does not have are ignored.
+#: What a rule name may also be: your own rule class, by module or by file.
+RULE_SPEC_FORMS = ("MODULE:CLASS", "FILE.py:CLASS")
+
+_LOADED_FILES: dict[Path, ModuleType] = {}
+
+
+def _load_file(given: Path, field: str) -> ModuleType:
+    path = given.resolve()
+    if path in _LOADED_FILES:
+        return _LOADED_FILES[path]
+    if not path.is_file():
+        raise ConfigError(field, f"rule file {str(given)!r} does not exist")
+    digest = hashlib.sha256(str(path).encode()).hexdigest()[:12]
+    name = f"_dressing_sim_rule_{digest}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise ConfigError(field, f"cannot load {str(given)!r} as a Python module")
+    module = importlib.util.module_from_spec(spec)
+    # Registered before it runs, so dataclasses and pickling can find the module by name.
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except Exception as err:
+        del sys.modules[name]
+        raise ConfigError(field, f"importing {str(given)!r} failed: {err!r}") from None
+    _LOADED_FILES[path] = module
+    return module
+
+
+def resolve_rule(spec: str, field: str = "method") -> type[UpdateRule]:
+    """The rule class a name stands for.
+
+    ``spec`` is a built-in name (``RULES``), or your own rule: ``package.module:Class``
+    (importable from ``sys.path``) or ``path/to/file.py:Class`` (relative to the working
+    directory). The class must be a concrete subclass of :class:`UpdateRule`.
 
     Raises:
-        InvalidName: ``name`` is not a built-in rule.
+        InvalidName: ``spec`` is neither a built-in name nor of the form MODULE:CLASS.
+        ConfigError: the module or file cannot be imported, or the class is missing or is
+            not a usable update rule; the message names ``field``.
     """
+    if spec in RULES:
+        return RULES[spec]
+    where, sep, cls_name = spec.rpartition(":")
+    if not sep or not where or not cls_name.isidentifier():
+        raise InvalidName(field, spec, (*RULES, *RULE_SPEC_FORMS))
+    if where.endswith(".py"):
+        module = _load_file(Path(where), field)
+    else:
+        try:
+            module = importlib.import_module(where)
+        except Exception as err:
+            raise ConfigError(field, f"cannot import module {where!r}: {err!r}") from None
+    found = getattr(module, cls_name, None)
+    if found is None:
+        rules = sorted(
+            k
+            for k, v in vars(module).items()
+            if inspect.isclass(v) and issubclass(v, UpdateRule) and not inspect.isabstract(v)
+        )
+        raise InvalidName(field, cls_name, [f"{where}:{k}" for k in rules])
+    if not (inspect.isclass(found) and issubclass(found, UpdateRule)):
+        raise ConfigError(field, f"{spec!r} is not a subclass of dressing_sim.UpdateRule")
+    if inspect.isabstract(found):
+        missing = ", ".join(sorted(found.__abstractmethods__))
+        raise ConfigError(field, f"{spec!r} is abstract: it does not define {missing}")
+    if not isinstance(getattr(found, "name", None), str):
+        raise ConfigError(field, f"{spec!r} has no class attribute name (a str)")
+    return found
+
+
+def rule_source(spec: str) -> dict[str, str] | None:
+    """Where your own rule's code is and its SHA-256, for the saved config; None if built-in."""
+    if spec in RULES:
+        return None
+    cls = resolve_rule(spec)
     try:
-        cls = RULES[name]
-    except KeyError:
-        raise InvalidName("method", name, RULES) from None
+        path = Path(inspect.getfile(cls)).resolve()
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    except (OSError, TypeError):
+        return {"spec": spec, "class": cls.__qualname__}
+    return {"spec": spec, "class": cls.__qualname__, "file": path.name, "sha256": digest}
+
+
+def make_rule(name: str, **hyperparameters: float | bool) -> UpdateRule:
+    """Build a rule by name (see :func:`resolve_rule`); hyperparameters the rule does not have
+    are ignored.
+
+    Raises:
+        InvalidName: ``name`` is not a built-in rule and not of the form MODULE:CLASS.
+        ConfigError: your own rule cannot be loaded, or rejects a hyperparameter.
+    """
+    cls = resolve_rule(name)
     known = {f.name for f in fields(cls)}
     return cls(**{k: v for k, v in hyperparameters.items() if k in known})
 

@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from dressing_sim.errors import ConfigError, InvalidName
+from dressing_sim.errors import ConfigError
 from dressing_sim.optim.algorithm import OptimisationResult, OptimiserConfig, optimise_path
-from dressing_sim.optim.rules import RULES, UpdateRule, make_rule
+from dressing_sim.optim.rules import RULES, UpdateRule, make_rule, resolve_rule, rule_source
 from dressing_sim.synthetic.dataset import PathPair, generate_pairs, load_pairs
 from dressing_sim.synthetic.geometry import Polyline
 from dressing_sim.synthetic.oracle import DistanceOracle
@@ -47,7 +47,8 @@ class SyntheticConfig:
     pairs: int = 100
     """Number of generated pairs (ignored with ``dataset``)."""
     methods: tuple[str, ...] = tuple(RULES)
-    """Update rules to compare, from: sgd, momentum, adagrad, rmsprop, adam."""
+    """Update rules to compare: sgd, momentum, adagrad, rmsprop, adam, or your own as
+    MODULE:CLASS or FILE.py:CLASS."""
     dataset: Path | None = None
     """A pairs file in the documented JSON format, instead of generated pairs."""
     step: float = 0.05
@@ -75,8 +76,7 @@ class SyntheticConfig:
         if not self.methods:
             raise ConfigError("methods", f"give at least one of: {', '.join(RULES)}")
         for name in self.methods:
-            if name not in RULES:
-                raise InvalidName("methods", name, RULES)
+            resolve_rule(name, "methods")
         if len(set(self.methods)) != len(self.methods):
             raise ConfigError("methods", "lists a method more than once")
         if self.pairs < 1:
@@ -109,6 +109,9 @@ class SyntheticConfig:
         out = asdict(self)
         out["dataset"] = None if self.dataset is None else str(self.dataset)
         out["methods"] = list(self.methods)
+        own = [src for m in self.methods if (src := rule_source(m)) is not None]
+        if own:
+            out["own_rules"] = own
         return out
 
 
