@@ -1,6 +1,7 @@
 """Timing of the vision pipeline: ``python -m dressing_sim.vision.bench``.
 
-Prints the median wall time per depth image (ray casting, with the jacket) and per pose
+Prints the median wall time per depth image (ray casting, with the jacket), per feature
+extraction (against the plain formula, as a ratio measured in the same run), and per pose
 estimate (forest prediction + joint extraction) over several runs, single-threaded.
 """
 
@@ -16,8 +17,14 @@ import numpy as np
 
 from dressing_sim.scene.compose import SceneOptions, build_scene
 from dressing_sim.scene.human import HumanBody
-from dressing_sim.vision.depth import CameraConfig, capture_depth
-from dressing_sim.vision.forest import randomise_scene
+from dressing_sim.vision.depth import CameraConfig, DepthFrame, capture_depth
+from dressing_sim.vision.forest import (
+    BG_DEPTH,
+    foreground_mask,
+    pixel_features,
+    prepared_depth,
+    randomise_scene,
+)
 from dressing_sim.vision.pose import PoseEstimator
 
 
@@ -30,6 +37,58 @@ def median_time(fn: Callable[[], object], runs: int) -> float:
         fn()
         times.append(time.perf_counter() - t0)
     return statistics.median(times)
+
+
+def plain_pixel_features(
+    frame: DepthFrame,
+    image: np.ndarray,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    u: np.ndarray,
+    v: np.ndarray,
+) -> np.ndarray:
+    """The features as first written (both probes, 64-bit indices): the baseline to beat."""
+    h, w = image.shape
+    d = image[rows, cols].astype(np.float64)
+    flat = np.concatenate([image.ravel(), np.array([BG_DEPTH], dtype=np.float32)])
+
+    def probe(off: np.ndarray) -> np.ndarray:
+        pr = rows[:, None] + np.rint(off[None, :, 0] * (frame.fy / d)[:, None]).astype(np.int64)
+        pc = cols[:, None] + np.rint(off[None, :, 1] * (frame.fx / d)[:, None]).astype(np.int64)
+        inside = (pr >= 0) & (pr < h) & (pc >= 0) & (pc < w)
+        return flat[np.where(inside, pr * w + pc, h * w)]
+
+    out = np.empty((len(rows), u.shape[0] + 3), dtype=np.float32)
+    out[:, : u.shape[0]] = probe(u) - probe(v)
+    out[:, -3] = d
+    out[:, -2] = (cols - frame.cx) * d / frame.fx
+    out[:, -1] = -(rows - frame.cy) * d / frame.fy
+    return out
+
+
+def feature_speedup(
+    frame: DepthFrame, u: np.ndarray, v: np.ndarray, runs: int
+) -> tuple[float, float, int]:
+    """Median time of :func:`pixel_features` (s), its median speed-up over the plain formula
+    (alternating runs), and the number of foreground pixels. Checks the values are equal."""
+    fg = foreground_mask(frame)
+    rows, cols = np.nonzero(fg)
+    image = prepared_depth(frame, fg)
+    if not np.array_equal(
+        pixel_features(frame, image, rows, cols, u, v),
+        plain_pixel_features(frame, image, rows, cols, u, v),
+    ):
+        raise AssertionError("pixel_features differs from the plain formula")
+    fast, ratios = [], []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        plain_pixel_features(frame, image, rows, cols, u, v)
+        t1 = time.perf_counter()
+        pixel_features(frame, image, rows, cols, u, v)
+        t2 = time.perf_counter()
+        fast.append(t2 - t1)
+        ratios.append((t1 - t0) / (t2 - t1))
+    return statistics.median(fast), statistics.median(ratios), len(rows)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -46,11 +105,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     cam = scene.handles.top_camera
     frame = capture_depth(scene.model, scene.data, cam, camera)
     t_depth = median_time(lambda: capture_depth(scene.model, scene.data, cam, camera), args.runs)
+    forest = estimator.forest
+    t_feat, speedup, pixels = feature_speedup(frame, forest.u, forest.v, args.runs)
     t_pred = median_time(lambda: estimator.forest.predict(frame), args.runs)
     t_pose = median_time(lambda: estimator.estimate(frame), args.runs)
     print(f"image {args.width}x{args.height}, median of {args.runs} runs")
     print(f"depth image:   {1e3 * t_depth:7.1f} ms")
-    print(f"forest labels: {1e3 * t_pred:7.1f} ms")
+    print(
+        f"features:      {1e3 * t_feat:7.1f} ms ({pixels} pixels; {speedup:.2f}x the plain "
+        "formula, same values)"
+    )
+    print(f"forest labels: {1e3 * t_pred:7.1f} ms (features + trees)")
     print(f"pose estimate: {1e3 * t_pose:7.1f} ms (labels + joints)")
     return 0
 
