@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Union
 
@@ -164,6 +164,9 @@ class BenchTrial:
     """Timed runs (each also once with a recording); the median is reported."""
     record: bool = True
     """Also time the trial with a saved rerun recording."""
+    both_arms: bool = False
+    """Run the left arm in physics even though the jacket does not reach it (it drags the
+    dressed side), so the time is that of a trial with both arms moving."""
     trial: tyro.conf.OmitArgPrefixes[TrialArgs] = field(default_factory=lambda: TrialArgs())
 
     def run(self) -> int:
@@ -171,8 +174,11 @@ class BenchTrial:
 
         if self.repeats < 1:
             raise ConfigError("repeats", f"must be >= 1, got {self.repeats}")
+        config = self.trial.config()
+        if self.both_arms:
+            config = replace(config, beyond_jacket_reach=True)
         result = bench_trial(
-            _profile(self.user, None), self.trial.config(), repeats=self.repeats, record=self.record
+            _profile(self.user, None), config, repeats=self.repeats, record=self.record
         )
         print(format_bench(result), end="")
         return 0
@@ -379,6 +385,9 @@ class TrialArgs:
     w0_offset: float = 0.0
     """Move W0's elbow and shoulder this far below the perceived arm (m): a controlled
     perception error; 0-0.2."""
+    beyond_jacket_reach: bool = False
+    """Dress the left arm even when the jacket does not reach it (the robot drags the dressed
+    side across the back); to study that failure."""
 
     def config(self, optimiser: str | None = None) -> Any:
         import math
@@ -403,6 +412,7 @@ class TrialArgs:
             sensor_noise=self.sensor_noise,
             force=ForceConfig(threshold=self.threshold, window=self.window, detect=self.detect),
             w0_offset=self.w0_offset,
+            beyond_jacket_reach=self.beyond_jacket_reach,
         )
 
 

@@ -89,6 +89,7 @@ def test_trials_file_resume_and_torn_line(tmp_path: Path, records: list[dict[str
         ({"seed": -1}, "seed"),
         ({"w0_offset": -0.01}, "w0_offset"),
         ({"w0_offset": 0.5}, "w0_offset"),
+        ({"beyond_jacket_reach": "yes"}, "beyond_jacket_reach"),
     ],
 )
 def test_trial_config_errors(kwargs: dict[str, Any], field: str) -> None:
@@ -183,6 +184,9 @@ def test_second_arm_out_of_jacket_reach_is_unreachable() -> None:
     assert why is not None and "0.50 m" in why and "rig.tether = 0.38 m" in why
     # The first arm has nothing dressed to drag, wherever the other gripper is.
     assert _out_of_jacket_reach(rig, "right", ArmPlan({}, far, {}), config) is None  # type: ignore[arg-type]
+    # Asked to go anyway (timing both arms, studying the drag), nothing stops the second arm.
+    anyway = TrialConfig(beyond_jacket_reach=True)
+    assert _out_of_jacket_reach(rig, "left", ArmPlan({}, far, {}), anyway) is None  # type: ignore[arg-type]
 
 
 def test_built_in_left_arm_is_reported_unreachable_not_forced(
@@ -194,6 +198,25 @@ def test_built_in_left_arm_is_reported_unreachable_not_forced(
     assert left["termination"] == "unreachable"
     assert "jacket" in left["message"] and left["iterations"] == 0
     assert records[0]["perception"]["left"]["blocked"] is not None
+
+
+def test_beyond_jacket_reach_plans_the_left_arm_from_the_heaviest_reachable_start(
+    records: list[dict[str, Any]],
+) -> None:
+    from dataclasses import replace
+
+    from dressing_sim.dressing.perceive import perceive
+    from dressing_sim.dressing.trial import grip_offset
+    from dressing_sim.scene.compose import SceneOptions, build_scene
+
+    profile = builtin_user("user1")
+    scene = build_scene(profile.body, SceneOptions(jacket="coarse"))
+    config = replace(FAST, beyond_jacket_reach=True)
+    plans = perceive(scene, profile, config, grip_offset(scene)).plans
+    assert plans["left"].blocked is None
+    # The same start the blocked plan kept, only no longer refused.
+    kept = records[0]["arms"][1]["initial_path"]
+    np.testing.assert_array_equal(plans["left"].initial_path, np.array(kept))
 
 
 def test_update_alignment_hand_computed() -> None:

@@ -65,6 +65,8 @@ def bench_trial(
         "real_time_factor": split["sim_time"] / wall if wall > 0 else 0.0,
         "termination": plain[0]["termination"],
         "iterations": plain[0]["iterations"],
+        "arms": [(a["side"], a["termination"], int(a["iterations"])) for a in plain[0]["arms"]],
+        "beyond_jacket_reach": config.beyond_jacket_reach,
     }
     if record and logged:
         out["wall_recorded"] = statistics.median(logged)
@@ -83,7 +85,13 @@ def format_bench(result: dict[str, Any]) -> str:
         + f"); scene build {result['scene_build']:.2f} s",
         f"  split: physics {s['physics']:.2f} s, IK {s['ik']:.2f} s, other {s['other']:.2f} s; "
         f"simulated {s['sim_time']:.1f} s ({result['real_time_factor']:.2f}x real time)",
-        f"  outcome: {result['termination']}, {result['iterations']} iterations over both arms",
+        "  outcome: "
+        + ", ".join(f"{side} {term} ({it} iterations)" for side, term, it in result["arms"])
+        + (
+            " (second arm attempted beyond the jacket's reach)"
+            if result["beyond_jacket_reach"]
+            else ""
+        ),
     ]
     if "overhead" in result:
         lines.append(

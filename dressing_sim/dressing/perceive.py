@@ -175,11 +175,12 @@ def perceive(
             except ConfigError:
                 index, mean = choose_start(space, reachable)
                 gap = float(np.linalg.norm(mean + offset - dressed))
-                blocked = (
-                    f"no {side}-hand start within the jacket's reach: the nearest movement-space "
-                    f"mean puts the {side} gripper {gap:.2f} m from where the right gripper ends, "
-                    f"more than rig.tether = {tether:.2f} m"
-                )
+                if not config.beyond_jacket_reach:
+                    blocked = (
+                        f"no {side}-hand start within the jacket's reach: the nearest "
+                        f"movement-space mean puts the {side} gripper {gap:.2f} m from where "
+                        f"the right gripper ends, more than rig.tether = {tether:.2f} m"
+                    )
         nearest = int(np.argmin(np.linalg.norm(points - mean, axis=1)))
         start = seen_pose[nearest]
         _place(scene, profile, side, start)

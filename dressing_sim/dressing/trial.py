@@ -82,6 +82,11 @@ class TrialConfig:
     """Moves W0's elbow and shoulder waypoints this far below the perceived upper arm (m),
     perpendicular to it; the hand stays. A controlled perception error (the arm seen too low)
     for perturbation studies and regression baselines; 0-0.2, 0 (off) by default."""
+    beyond_jacket_reach: bool = False
+    """Dress the second arm even when its start is farther from the dressed side than the
+    jacket reaches (``rig.tether``). The robot then drags the dressed side across the back,
+    as it did before that check; for timing a trial with both arms in physics and for
+    studying that failure. Off by default: the arm is recorded ``unreachable``."""
 
     def __post_init__(self) -> None:
         resolve_rule(self.optimiser, "optimiser")
@@ -95,6 +100,10 @@ class TrialConfig:
         _check("approach", self.approach, 0.02, 0.3)
         _check("settle", self.settle, 0.0, 10.0)
         _check("w0_offset", self.w0_offset, 0.0, 0.2)
+        if not isinstance(self.beyond_jacket_reach, bool):
+            raise ConfigError(
+                "beyond_jacket_reach", f"must be true or false; got {self.beyond_jacket_reach!r}"
+            )
         if (
             isinstance(self.t_max, bool)
             or not isinstance(self.t_max, int)
@@ -398,7 +407,7 @@ def _out_of_jacket_reach(
     Checked against where the other gripper actually is, so it also catches a first arm that
     ended away from its planned shoulder. The first arm has nothing dressed to drag.
     """
-    if side == SIDES[0]:
+    if side == SIDES[0] or config.beyond_jacket_reach:
         return None
     other = rig.targets[SIDES[0]]
     gap = float(np.linalg.norm(plan.initial_path[0] - other))
