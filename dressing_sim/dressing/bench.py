@@ -67,6 +67,7 @@ def bench_trial(
         "iterations": plain[0]["iterations"],
         "arms": [(a["side"], a["termination"], int(a["iterations"])) for a in plain[0]["arms"]],
         "beyond_jacket_reach": config.beyond_jacket_reach,
+        "peak_person_force": float(plain[0]["peak_person_force"]),
     }
     if record and logged:
         out["wall_recorded"] = statistics.median(logged)
@@ -91,7 +92,8 @@ def format_bench(result: dict[str, Any]) -> str:
             " (second arm attempted beyond the jacket's reach)"
             if result["beyond_jacket_reach"]
             else ""
-        ),
+        )
+        + f"; peak force on the person {result['peak_person_force']:.1f} N",
     ]
     if "overhead" in result:
         lines.append(
