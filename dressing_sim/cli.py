@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Union
@@ -425,7 +426,7 @@ def _run_and_summarise(
     resume: bool,
     sink: Any,
     title: str,
-) -> None:
+) -> list[dict[str, Any]]:
     """Run the trials with a progress bar, close the recording, print and write the summary."""
     from dressing_sim.dressing.experiment import progress_bar, run_trials, write_summary
 
@@ -446,6 +447,21 @@ def _run_and_summarise(
             sink.close()
     print(write_summary(records, out, title), end="")
     print(f"wrote {out}/trials.jsonl, table2.md, summary.json, energy_curves.png")
+    return records
+
+
+def _arm_notes(records: Sequence[dict[str, Any]]) -> str:
+    """Why each arm that did not finish stopped, one line per arm (from the trial records)."""
+    lines = []
+    for r in records:
+        for arm in r.get("arms", []):
+            if arm["termination"] not in ("converged", "t_max") and arm.get("message"):
+                lines.append(
+                    f"trial {r['trial']}, {arm['side']} arm: {arm['termination']}: {arm['message']}"
+                )
+        if not r.get("arms") and r.get("message"):
+            lines.append(f"trial {r['trial']}: {r['termination']}: {r['message']}")
+    return "".join(f"{line}\n" for line in lines)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -483,7 +499,7 @@ class Dress:
             {"user": profile.to_dict(), "trial": config.to_dict(), "trials": self.trials},
             rules=[config.optimiser],
         )
-        _run_and_summarise(
+        records = _run_and_summarise(
             [profile],
             [config],
             self.trials,
@@ -493,6 +509,7 @@ class Dress:
             sink,
             f"Dressing {profile.name}",
         )
+        print(_arm_notes(records), end="")
         return 0
 
 

@@ -252,3 +252,13 @@ def test_w0_offset_moves_elbow_and_shoulder_below_the_arm() -> None:
     moved = _perturbed(ArmPlan({}, w0, {}), 0.05).initial_path
     assert np.array_equal(moved[0], w0[0])  # the hand stays
     assert np.allclose(moved[1:] - w0[1:], [[0.0, 0.0, -0.05]] * 2)
+
+
+def test_dress_says_why_each_unfinished_arm_stopped(records: list[dict[str, Any]]) -> None:
+    from dressing_sim.cli import _arm_notes
+
+    notes = _arm_notes(records).splitlines()
+    assert len(notes) == 2  # two trials; in each the right arm converged and the left did not
+    assert notes[0].startswith("trial 0, left arm: unreachable: ") and "jacket" in notes[0]
+    failed = {"trial": 3, "termination": "perception_failed", "message": "hand not found"}
+    assert _arm_notes([{**failed, "arms": []}]) == "trial 3: perception_failed: hand not found\n"
