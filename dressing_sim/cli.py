@@ -652,6 +652,39 @@ class RegressUpdate:
         return main_update(self.baselines, self.jobs, self.names or None)
 
 
+@dataclass(frozen=True, kw_only=True)
+class RegressAdd:
+    """Add a golden baseline of your own; check and update include it from then on."""
+
+    user: str
+    """Built-in user (user1 ... user6)."""
+    optimiser: str = "adam"
+    """Update rule: a built-in name, or your own as MODULE:CLASS or FILE.py:CLASS, a path
+    from the folder check runs in."""
+    seed: int = 0
+    """Seed of the trial."""
+    perception: str = "truth"
+    """truth (landmarks; fast, no resistance unless W0 is offset) or vision (the forest's W0)."""
+    w0_offset: float = 0.0
+    """Move W0's elbow and shoulder this far below the arm (m), so the curve meets resistance."""
+    baselines: Path = Path("experiments/baselines")
+    """Folder to add the file to."""
+    jobs: int = 0
+    """Worker processes (0: one per core)."""
+
+    def run(self) -> int:
+        from dressing_sim.regress import Baseline, main_add
+
+        baseline = Baseline(
+            user=self.user,
+            optimiser=self.optimiser,
+            seed=self.seed,
+            perception=self.perception,
+            w0_offset=self.w0_offset,
+        )
+        return main_add(baseline, self.baselines, self.jobs)
+
+
 @dataclass(frozen=True)
 class Regress:
     """Regression on golden energy curves."""
@@ -660,6 +693,7 @@ class Regress:
         Union[  # noqa: UP007
             Annotated[RegressCheck, tyro.conf.subcommand("check")],
             Annotated[RegressUpdate, tyro.conf.subcommand("update")],
+            Annotated[RegressAdd, tyro.conf.subcommand("add")],
         ]
     ]
 

@@ -26,6 +26,7 @@ from typing import Any
 from dressing_sim.dressing.trial import TrialConfig, run_trial
 from dressing_sim.errors import ConfigError, DatasetError
 from dressing_sim.io import ensure_dir, write_json_atomic
+from dressing_sim.optim.rules import resolve_rule
 from dressing_sim.provenance import versions
 from dressing_sim.users import builtin_user
 
@@ -76,7 +77,25 @@ class Baseline:
         suffix = "" if self.perception == "truth" else f"-{self.perception}"
         if self.w0_offset:
             suffix += f"-low{round(100 * self.w0_offset)}cm"
-        return f"{self.user}-{self.optimiser}{suffix}"
+        if self.seed:
+            suffix += f"-seed{self.seed}"
+        # Your own rule ("rules.py:MyRule") is named by its ``name`` attribute.
+        return f"{self.user}-{resolve_rule(self.optimiser, 'optimiser').name}{suffix}"
+
+    @classmethod
+    def from_doc(cls, doc: dict[str, Any], path: Path) -> Baseline:
+        """The definition of an added baseline, from its file (see :func:`add`)."""
+        try:
+            config = doc["config"]
+            return cls(
+                user=str(doc["user"]),
+                optimiser=str(doc["optimiser"]),
+                seed=int(doc["seed"]),
+                perception=str(config["perception"]),
+                w0_offset=float(config["w0_offset"]),
+            )
+        except (KeyError, TypeError, ValueError) as err:
+            raise _bad(path, f"cannot read the baseline's definition ({err!r})") from None
 
 
 BASELINES: tuple[Baseline, ...] = (
@@ -103,10 +122,26 @@ def baseline_config(b: Baseline) -> TrialConfig:
     )
 
 
-def _select(names: Sequence[str] | None) -> tuple[Baseline, ...]:
+def baselines_in(baseline_dir: Path = BASELINE_DIR) -> tuple[Baseline, ...]:
+    """The built-in baselines, then every other baseline file in the folder (added ones)."""
+    builtin = set(BASELINE_NAMES)
+    added = []
+    if Path(baseline_dir).is_dir():
+        for path in sorted(Path(baseline_dir).glob("*.json")):
+            if path.stem not in builtin:
+                b = Baseline.from_doc(load_baseline(path), path)
+                if b.name != path.stem:
+                    raise _bad(path, f"its definition is baseline {b.name!r}, not {path.stem!r}")
+                added.append(b)
+    return BASELINES + tuple(added)
+
+
+def _select(
+    names: Sequence[str] | None, available: Sequence[Baseline] = BASELINES
+) -> tuple[Baseline, ...]:
     if names is None:
-        return BASELINES
-    known = {b.name: b for b in BASELINES}
+        return tuple(available)
+    known = {b.name: b for b in available}
     for n in names:
         if n not in known:
             valid = ", ".join(known)
@@ -281,7 +316,7 @@ def update(
     Runs every baseline at its seed and under each perturbation (``jobs`` processes; 0: one
     per core) and returns the paths written.
     """
-    chosen = _select(names)
+    chosen = _select(names, baselines_in(out_dir))
     out_dir = ensure_dir(Path(out_dir), "out_dir")
     tasks: list[Task] = []
     for b in chosen:
@@ -298,6 +333,37 @@ def update(
         write_json_atomic(path, build_baseline(b, config, results[(b.name, "golden")], runs))
         paths.append(path)
     return paths
+
+
+def add(baseline: Baseline, out_dir: Path = BASELINE_DIR, *, jobs: int = 0) -> Path:
+    """Add a baseline of your own (any built-in user, rule, seed, perception, W0 offset) to the
+    folder: its golden run and bands, as ``update`` makes them. Its definition is read back
+    from the file, so ``check`` and ``update`` include it from then on.
+
+    Raises:
+        ConfigError: a field is invalid, or a baseline of that name is already there.
+    """
+    builtin_user(baseline.user)  # InvalidName lists the users
+    baseline_config(baseline)  # validates the optimiser, perception and W0 offset
+    path = Path(out_dir) / f"{baseline.name}.json"
+    where = "a built-in baseline" if baseline.name in BASELINE_NAMES else None
+    if where is None and path.exists():
+        where = f"already in {str(out_dir)!r}"
+    if where is not None:
+        raise ConfigError(
+            "name",
+            f"{baseline.name!r} is {where}; regenerate it with `{COMMAND} --names {baseline.name}`",
+        )
+    out_dir = ensure_dir(Path(out_dir), "out_dir")
+    config = baseline_config(baseline)
+    tasks: list[Task] = [(baseline.name, "golden", baseline.user, config)]
+    runs = perturbations(config, SPREAD_SEEDS)
+    tasks += [(baseline.name, label, baseline.user, c) for label, c in runs]
+    results = _run_all(tasks, jobs)
+    spread = {label: results[(baseline.name, label)] for label, _ in runs}
+    doc = build_baseline(baseline, config, results[(baseline.name, "golden")], spread)
+    write_json_atomic(path, doc)
+    return path
 
 
 # ----------------------------------------------------------------------------------- loading
@@ -365,7 +431,7 @@ def load_baselines(
             f"{baseline_dir}: baseline folder not found (create it with `{COMMAND}`)"
         )
     docs = {}
-    for b in _select(names):
+    for b in _select(names, baselines_in(baseline_dir)):
         path = baseline_dir / f"{b.name}.json"
         doc = load_baseline(path)
         if doc["name"] != b.name:
@@ -608,9 +674,10 @@ def check(
     """
     docs = load_baselines(baseline_dir, names)
     out = ensure_dir(Path(out))
-    configs = {b.name: baseline_config(b) for b in _select(list(docs))}
+    chosen = _select(list(docs), baselines_in(baseline_dir))
+    configs = {b.name: baseline_config(b) for b in chosen}
     tasks: list[Task] = []
-    for b in _select(list(docs)):
+    for b in chosen:
         run = configs[b.name] if config_override is None else config_override(configs[b.name])
         tasks.append((b.name, "fresh", b.user, run))
     results = _run_all(tasks, jobs)
@@ -651,7 +718,17 @@ def main_update(
     names: Sequence[str] | None = None,
 ) -> int:
     """``dressing-sim regress update``: regenerate the baseline files and list them."""
-    paths = update(out_dir, jobs=jobs, names=names)
+    _describe(update(out_dir, jobs=jobs, names=names))
+    return 0
+
+
+def main_add(baseline: Baseline, out_dir: Path = BASELINE_DIR, jobs: int = 0) -> int:
+    """``dressing-sim regress add``: write one baseline of your own and describe it."""
+    _describe([add(baseline, out_dir, jobs=jobs)])
+    return 0
+
+
+def _describe(paths: Sequence[Path]) -> None:
     for path in paths:
         doc = load_baseline(path)
         for side, arm in doc["arms"].items():
@@ -672,7 +749,6 @@ def main_update(
                 f"(seed spread {s['seeds']['error_final']:.3g}){flag}"
             )
         print(f"wrote {path}")
-    return 0
 
 
 __all__ = [
@@ -681,12 +757,15 @@ __all__ = [
     "Baseline",
     "CheckReport",
     "Row",
+    "add",
     "baseline_config",
+    "baselines_in",
     "check",
     "compare",
     "evaluate",
     "load_baseline",
     "load_baselines",
+    "main_add",
     "main_check",
     "main_update",
     "update",

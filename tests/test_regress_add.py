@@ -1,0 +1,100 @@
+"""Baselines of your own: added to the folder, then checked and regenerated like the built-in
+ones (the trials are faked here; tests/test_regress.py runs the real physics)."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from dressing_sim import regress
+from dressing_sim.cli import main
+from dressing_sim.dressing.trial import TrialConfig
+from dressing_sim.errors import ConfigError, DatasetError, InvalidName
+
+RULE = Path(__file__).resolve().parents[1] / "experiments" / "rules" / "nesterov.py"
+OWN = regress.Baseline(user="user4", optimiser=f"{RULE}:Nesterov", w0_offset=0.1, seed=2)
+
+
+def _fake_trial(shift: float = 0.0) -> Any:
+    """A stand-in for run_trial: energies depend on the config as physics would, a little."""
+
+    def run(profile: Any, config: TrialConfig) -> dict[str, Any]:
+        wiggle = 1e3 * (config.sensor_noise - 0.3) + 0.01 * config.seed + shift
+        arm = {
+            "side": "right",
+            "termination": "converged",
+            "iterations": 2,
+            "energies": [7.0 + wiggle, 0.0],
+            "error_final": {"sum": 0.2},
+            "peak_wrist_windowed": 9.0 + wiggle,
+        }
+        return {"arms": [arm], "success": True, "sim_time": 1.0, "wall_time": 0.0}
+
+    return run
+
+
+def test_an_added_baseline_is_named_checked_and_regenerated(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    assert OWN.name == "user4-nesterov-low10cm-seed2"
+    folder = tmp_path / "baselines"
+    shutil.copytree(regress.BASELINE_DIR, folder)
+    monkeypatch.setattr(regress, "run_trial", _fake_trial())
+    path = regress.add(OWN, folder, jobs=1)
+    assert path == folder / f"{OWN.name}.json"
+    assert regress.baselines_in(folder) == (*regress.BASELINES, OWN)
+    doc = regress.load_baseline(path)
+    assert doc["config"]["optimiser"] == OWN.optimiser and doc["config"]["seed"] == 2
+
+    report = regress.check(folder, out=tmp_path / "out", jobs=1, names=[OWN.name])
+    assert report.ok, report.text
+    monkeypatch.setattr(regress, "run_trial", _fake_trial(shift=1.0))  # the physics moved
+    report = regress.check(folder, out=tmp_path / "out", jobs=1, names=[OWN.name])
+    assert not report.ok and any(r.quantity.startswith("energy it 1") for r in report.failures)
+    # update regenerates it from the definition stored in its own file.
+    assert regress.update(folder, jobs=1, names=[OWN.name]) == [path]
+    assert regress.check(folder, out=tmp_path / "out", jobs=1, names=[OWN.name]).ok
+
+
+def test_adding_refuses_what_is_there_or_invalid(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(regress, "run_trial", _fake_trial())
+    regress.add(OWN, tmp_path, jobs=1)
+    for existing in (OWN, regress.BASELINES[0]):
+        with pytest.raises(ConfigError, match="regress update --names") as err:
+            regress.add(existing, tmp_path, jobs=1)
+        assert err.value.field == "name"
+    with pytest.raises(InvalidName, match="user6"):
+        regress.add(regress.Baseline(user="user9", optimiser="adam"), tmp_path)
+    with pytest.raises(ConfigError) as err:
+        regress.add(regress.Baseline(user="user1", optimiser="adam", perception="x"), tmp_path)
+    assert err.value.field == "perception"
+
+
+def test_a_renamed_baseline_file_is_an_error(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(regress, "run_trial", _fake_trial())
+    path = regress.add(OWN, tmp_path, jobs=1)
+    path.rename(tmp_path / "mine.json")
+    with pytest.raises(DatasetError, match=r"mine\.json: its definition is baseline"):
+        regress.baselines_in(tmp_path)
+
+
+def test_the_committed_folder_holds_only_the_built_in_baselines() -> None:
+    assert regress.baselines_in() == regress.BASELINES
+
+
+def test_cli_add_rejects_bad_input_with_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "never"
+    argv = ["regress", "add", "--user", "user1", "--optimiser", "lbfgs", "--baselines", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "optimiser" in err[0]
+    assert not out.exists()
