@@ -316,21 +316,27 @@ def update(
     Runs every baseline at its seed and under each perturbation (``jobs`` processes; 0: one
     per core) and returns the paths written.
     """
-    chosen = _select(names, baselines_in(out_dir))
+    return _generate(_select(names, baselines_in(out_dir)), out_dir, jobs, spread_seeds)
+
+
+def _generate(
+    chosen: Sequence[Baseline], out_dir: Path, jobs: int, spread_seeds: Sequence[int]
+) -> list[Path]:
+    """Run each baseline's golden and spread trials and write its file."""
     out_dir = ensure_dir(Path(out_dir), "out_dir")
+    configs = {b.name: baseline_config(b) for b in chosen}
+    spreads = {b.name: perturbations(configs[b.name], spread_seeds) for b in chosen}
     tasks: list[Task] = []
     for b in chosen:
-        config = baseline_config(b)
-        tasks.append((b.name, "golden", b.user, config))
-        tasks += [(b.name, label, b.user, c) for label, c in perturbations(config, spread_seeds)]
+        tasks.append((b.name, "golden", b.user, configs[b.name]))
+        tasks += [(b.name, label, b.user, c) for label, c in spreads[b.name]]
     results = _run_all(tasks, jobs)
     paths = []
     for b in chosen:
-        config = baseline_config(b)
-        labels = [label for label, _ in perturbations(config, spread_seeds)]
-        runs = {label: results[(b.name, label)] for label in labels}
+        runs = {label: results[(b.name, label)] for label, _ in spreads[b.name]}
+        golden = results[(b.name, "golden")]
         path = out_dir / f"{b.name}.json"
-        write_json_atomic(path, build_baseline(b, config, results[(b.name, "golden")], runs))
+        write_json_atomic(path, build_baseline(b, configs[b.name], golden, runs))
         paths.append(path)
     return paths
 
@@ -344,7 +350,7 @@ def add(baseline: Baseline, out_dir: Path = BASELINE_DIR, *, jobs: int = 0) -> P
         ConfigError: a field is invalid, or a baseline of that name is already there.
     """
     builtin_user(baseline.user)  # InvalidName lists the users
-    baseline_config(baseline)  # validates the optimiser, perception and W0 offset
+    baseline_config(baseline)  # ConfigError names a bad optimiser, perception or W0 offset
     path = Path(out_dir) / f"{baseline.name}.json"
     where = "a built-in baseline" if baseline.name in BASELINE_NAMES else None
     if where is None and path.exists():
@@ -354,16 +360,7 @@ def add(baseline: Baseline, out_dir: Path = BASELINE_DIR, *, jobs: int = 0) -> P
             "name",
             f"{baseline.name!r} is {where}; regenerate it with `{COMMAND} --names {baseline.name}`",
         )
-    out_dir = ensure_dir(Path(out_dir), "out_dir")
-    config = baseline_config(baseline)
-    tasks: list[Task] = [(baseline.name, "golden", baseline.user, config)]
-    runs = perturbations(config, SPREAD_SEEDS)
-    tasks += [(baseline.name, label, baseline.user, c) for label, c in runs]
-    results = _run_all(tasks, jobs)
-    spread = {label: results[(baseline.name, label)] for label, _ in runs}
-    doc = build_baseline(baseline, config, results[(baseline.name, "golden")], spread)
-    write_json_atomic(path, doc)
-    return path
+    return _generate([baseline], out_dir, jobs, SPREAD_SEEDS)[0]
 
 
 # ----------------------------------------------------------------------------------- loading
@@ -422,16 +419,19 @@ def load_baseline(path: Path) -> dict[str, Any]:
 
 
 def load_baselines(
-    baseline_dir: Path = BASELINE_DIR, names: Sequence[str] | None = None
+    baseline_dir: Path = BASELINE_DIR,
+    names: Sequence[str] | None = None,
+    available: Sequence[Baseline] | None = None,
 ) -> dict[str, dict[str, Any]]:
-    """The baseline files of ``names`` (default: every baseline) by name."""
+    """The baseline files of ``names`` (default: every baseline) by name; ``available`` is
+    :func:`baselines_in` of the folder when the caller already has it."""
     baseline_dir = Path(baseline_dir)
     if not baseline_dir.is_dir():
         raise DatasetError(
             f"{baseline_dir}: baseline folder not found (create it with `{COMMAND}`)"
         )
     docs = {}
-    for b in _select(names, baselines_in(baseline_dir)):
+    for b in _select(names, baselines_in(baseline_dir) if available is None else available):
         path = baseline_dir / f"{b.name}.json"
         doc = load_baseline(path)
         if doc["name"] != b.name:
@@ -672,9 +672,10 @@ def check(
     ``jobs > 1`` (0: one per core) the trials run in that many processes, so an override
     must then be picklable (a module-level function, not a lambda).
     """
-    docs = load_baselines(baseline_dir, names)
+    available = baselines_in(baseline_dir)
+    docs = load_baselines(baseline_dir, names, available)
     out = ensure_dir(Path(out))
-    chosen = _select(list(docs), baselines_in(baseline_dir))
+    chosen = _select(list(docs), available)
     configs = {b.name: baseline_config(b) for b in chosen}
     tasks: list[Task] = []
     for b in chosen:
