@@ -157,7 +157,8 @@ def pixel_features(
     The values are the same as the plain formula's, bit for bit (``tests/test_vision.py``).
     """
     h, w = image.shape
-    d = image[rows, cols].astype(np.float64)
+    here = image[rows, cols]
+    d = here.astype(np.float64)
     flat = np.concatenate([image.ravel(), np.array([BG_DEPTH], dtype=np.float32)])
     outside = h * w  # index of the BG sentinel
     sy = (frame.fy / d)[:, None]
@@ -187,7 +188,7 @@ def pixel_features(
     out = np.empty((len(rows), k + 3), dtype=np.float32)
     out[:, :k] = probe(u)
     out[:, np.flatnonzero(moving)] -= probe(v[moving])
-    out[:, np.flatnonzero(~moving)] -= image[rows, cols][:, None]
+    out[:, np.flatnonzero(~moving)] -= here[:, None]
     out[:, -3] = d
     out[:, -2] = (cols - frame.cx) * d / frame.fx
     out[:, -1] = -(rows - frame.cy) * d / frame.fy
