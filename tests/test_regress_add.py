@@ -98,3 +98,23 @@ def test_cli_add_rejects_bad_input_with_exit_2(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "optimiser" in err[0]
     assert not out.exists()
+
+
+def test_a_rule_file_not_found_from_here_names_the_baseline_and_the_folder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    rules = tmp_path / "rules"
+    rules.mkdir()
+    shutil.copy(RULE, rules / "nesterov.py")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(regress, "run_trial", _fake_trial())
+    own = regress.Baseline(user="user1", optimiser="rules/nesterov.py:Nesterov")
+    path = regress.add(own, tmp_path / "baselines", jobs=1)
+    assert regress.baselines_in(tmp_path / "baselines")[-1] == own
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    with pytest.raises(DatasetError) as err:
+        regress.baselines_in(tmp_path / "baselines")
+    message = str(err.value)
+    assert str(path) in message and "rules/nesterov.py" in message and str(elsewhere) in message
