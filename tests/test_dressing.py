@@ -51,6 +51,11 @@ def test_record_invariants(records: list[dict[str, Any]]) -> None:
         truth = np.array(arm["truth"])
         assert path_error(truth, truth)["max"] < 1e-6  # sqrt of rounding-level distances
         assert all(math.isfinite(v) for v in arm["peak_person"].values())
+        # A mean over ticks never exceeds the largest tick, part by part.
+        assert arm["peak_person_sustained"].keys() == arm["peak_person"].keys()
+        for part, sustained in arm["peak_person_sustained"].items():
+            assert 0.0 <= sustained <= arm["peak_person"][part]
+    assert rec["peak_person_force_sustained"] <= rec["peak_person_force"]
     assert rec["energy"] == pytest.approx(sum(sum(a["energies"]) for a in rec["arms"]))
     assert rec["termination"] in (
         "converged",
@@ -262,3 +267,21 @@ def test_dress_says_why_each_unfinished_arm_stopped(records: list[dict[str, Any]
     assert notes[0].startswith("trial 0, left arm: unreachable: ") and "jacket" in notes[0]
     failed = {"trial": 3, "termination": "perception_failed", "message": "hand not found"}
     assert _arm_notes([{**failed, "arms": []}]) == "trial 3: perception_failed: hand not found\n"
+
+
+def test_sustained_person_force_is_the_largest_windowed_mean() -> None:
+    from dressing_sim.dressing.rig import Peaks
+
+    peaks = Peaks(window=3)
+    for v in (1.0, 2.0, 30.0, 0.0, 0.0, 4.0, 4.0, 4.0):
+        peaks.note_person({"hand": v, "torso": 2.0})
+    # One-tick peak 30; windows of three: the partial ones (1, 1.5), then 11, 10.67, 10, 1.33,
+    # 2.67, 4: the largest is the one holding the spike with the 1 and 2 before it.
+    assert peaks.person == {"hand": 30.0, "torso": 2.0}
+    assert peaks.person_sustained["hand"] == pytest.approx(11.0, rel=1e-15)
+    assert peaks.person_sustained["torso"] == 2.0
+    assert peaks.person_sustained_max() == pytest.approx(11.0) and peaks.person_max() == 30.0
+    peaks.reset()
+    assert peaks.person == {} and peaks.person_sustained == {} and peaks.person_max() == 0.0
+    peaks.note_person({"hand": 3.0})
+    assert peaks.person_sustained == {"hand": 3.0}  # the window starts again after a reset

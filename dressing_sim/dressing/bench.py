@@ -68,6 +68,7 @@ def bench_trial(
         "arms": [(a["side"], a["termination"], int(a["iterations"])) for a in plain[0]["arms"]],
         "beyond_jacket_reach": config.beyond_jacket_reach,
         "peak_person_force": float(plain[0]["peak_person_force"]),
+        "peak_person_force_sustained": float(plain[0]["peak_person_force_sustained"]),
     }
     if record and logged:
         out["wall_recorded"] = statistics.median(logged)
@@ -93,7 +94,8 @@ def format_bench(result: dict[str, Any]) -> str:
             if result["beyond_jacket_reach"]
             else ""
         )
-        + f"; peak force on the person {result['peak_person_force']:.1f} N",
+        + f"; peak force on the person {result['peak_person_force']:.1f} N (one tick), "
+        f"{result['peak_person_force_sustained']:.1f} N (force-window mean)",
     ]
     if "overhead" in result:
         lines.append(

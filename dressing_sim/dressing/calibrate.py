@@ -111,7 +111,7 @@ def calibration_curve(
     for d in offsets:
         snap.restore(rig)
         rig.restart_window()
-        rig.peaks.__init__()  # type: ignore[misc]
+        rig.peaks.reset()
         person.begin(side, plan.start_pose)
         person.progress = snap.progress
         path = base.copy()
@@ -143,6 +143,7 @@ def calibration_curve(
                 "peak_windowed": round(rig.peaks.wrist_windowed, 2),
                 "peak_combined": round(rig.peaks.wrist_combined, 2),
                 "peak_person": round(rig.peaks.person_max(), 2),
+                "peak_person_sustained": round(rig.peaks.person_sustained_max(), 2),
                 "first_detection": first,
                 "status": status,
                 "jacket_on": jacket_on(scene, side)["on"],

@@ -167,9 +167,20 @@ def summarise(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             "error_initial": _ms([a["error_initial"]["sum"] for a in arms]),
             "error_final": _ms([a["error_final"]["sum"] for a in arms]),
             "peak_person_force": max(r["peak_person_force"] for r in rs),
+            "peak_person_force_sustained": _sustained(rs),
             "terminations": _counts(a["termination"] for r in rs for a in r["arms"]),
         }
     return out
+
+
+def _sustained(records: Sequence[dict[str, Any]]) -> float:
+    """Largest force-window mean force on the person; NaN if the records predate it."""
+    key = "peak_person_force_sustained"
+    return max((r[key] for r in records if key in r), default=math.nan)
+
+
+def _fmt_force(v: float) -> str:
+    return "-" if math.isnan(v) else f"{v:.1f}"
 
 
 def _counts(items: Any) -> dict[str, int]:
@@ -185,7 +196,8 @@ def table_ii(summary: dict[str, dict[str, Any]]) -> str:
         "| user | optimiser | trials | iterations per arm | time (s) | energy (N) "
         "| paper iterations | paper time (s) | paper energy (N) | jacket on (right, left, both) "
         "| arms converged "
-        "| error W0 -> final (m) | peak force on person (N) | arm terminations |",
+        "| error W0 -> final (m) | peak force on person, one tick / force-window mean (N) "
+        "| arm terminations |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in summary.values():
@@ -198,7 +210,8 @@ def table_ii(summary: dict[str, dict[str, Any]]) -> str:
             f"| {s['right_on']}, {s['left_on']}, {s['success']} of {s['trials']} "
             f"| {s['converged_arms']}/{s['arms']} "
             f"| {s['error_initial'][0]:.3f} -> {s['error_final'][0]:.3f} "
-            f"| {s['peak_person_force']:.1f} | {terms} |"
+            f"| {s['peak_person_force']:.1f} / {_fmt_force(s['peak_person_force_sustained'])} "
+            f"| {terms} |"
         )
     return "\n".join(lines) + "\n"
 

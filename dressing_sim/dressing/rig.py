@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
@@ -105,18 +106,43 @@ class Timing:
 
 @dataclass
 class Peaks:
-    """Largest forces seen (N)."""
+    """Largest forces seen (N) since the last :meth:`reset`.
 
+    The force on the person is sampled once per control tick. ``person`` keeps the largest
+    single sample per body part (what the safety monitor checks, and a single 2 ms contact
+    impulse can set it); ``person_sustained`` the largest mean over ``window`` consecutive
+    samples (0.15 s at the defaults, the wrist detector's window): the safety tiers are stated
+    for windowed forces. Both count the back-off after an abort.
+    """
+
+    window: int = 15
+    """Samples the sustained force is averaged over (control ticks)."""
     wrist_windowed: float = 0.0
     wrist_combined: float = 0.0
     person: dict[str, float] = field(default_factory=dict)
+    person_sustained: dict[str, float] = field(default_factory=dict)
+    _recent: dict[str, deque[float]] = field(default_factory=dict, repr=False)
+
+    def reset(self) -> None:
+        self.wrist_windowed = self.wrist_combined = 0.0
+        self.person.clear()
+        self.person_sustained.clear()
+        self._recent.clear()
 
     def person_max(self) -> float:
         return max(self.person.values(), default=0.0)
 
+    def person_sustained_max(self) -> float:
+        return max(self.person_sustained.values(), default=0.0)
+
     def note_person(self, forces: Mapping[str, float]) -> None:
         for part, v in forces.items():
             self.person[part] = max(self.person.get(part, 0.0), v)
+            recent = self._recent.setdefault(part, deque(maxlen=self.window))
+            recent.append(v)
+            # Until the window is full, the mean so far: a short motion is still measured.
+            mean = math.fsum(recent) / len(recent)
+            self.person_sustained[part] = max(self.person_sustained.get(part, 0.0), mean)
 
 
 class DressingRig:
@@ -162,7 +188,7 @@ class DressingRig:
         self.targets = {s: self.ik.endpoint(s) for s in SIDES}
         self._anchor = {k: v.copy() for k, v in self.targets.items()}
         self.timing = Timing()
-        self.peaks = Peaks()
+        self.peaks = Peaks(window=self.force_config.window)
         self._square: np.ndarray | None = None
         self.ticks = 0
         self.last_sample: ForceSample | None = None

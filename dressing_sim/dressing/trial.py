@@ -213,6 +213,7 @@ class ArmRecord:
     peak_wrist_windowed: float
     peak_wrist_combined: float
     peak_person: dict[str, float]
+    peak_person_sustained: dict[str, float]
     perceived: dict[str, list[float] | None]
     sources: list[dict[str, float]] = field(default_factory=list)
     """Per resistance the probe returned: normal contact force on the person from the cloth
@@ -240,6 +241,7 @@ class ArmRecord:
             "peak_wrist_windowed": self.peak_wrist_windowed,
             "peak_wrist_combined": self.peak_wrist_combined,
             "peak_person": self.peak_person,
+            "peak_person_sustained": self.peak_person_sustained,
             "perceived": self.perceived,
             "resistance_sources": self.sources,
         }
@@ -346,6 +348,9 @@ def run_trial(
         "peak_person_force": max(
             (max(a.peak_person.values(), default=0.0) for a in arms), default=0.0
         ),
+        "peak_person_force_sustained": max(
+            (max(a.peak_person_sustained.values(), default=0.0) for a in arms), default=0.0
+        ),
         "peak_wrist_windowed": max(a.peak_wrist_windowed for a in arms),
         "safety_events": len(rig.safety.events),
         "perception": perception.summary,
@@ -390,6 +395,7 @@ def _failed(
         "iterations": 0,
         "energy": 0.0,
         "peak_person_force": 0.0,
+        "peak_person_force_sustained": 0.0,
         "peak_wrist_windowed": 0.0,
         "safety_events": 0,
         "perception": {},
@@ -434,6 +440,7 @@ def _skipped(
         0.0,
         0.0,
         {},
+        {},
         plan.perceived,
     )
 
@@ -449,7 +456,7 @@ def _dress_arm(
 ) -> ArmRecord:
     scene = rig.scene
     rig.set_active(side)
-    rig.peaks.__init__()  # type: ignore[misc]
+    rig.peaks.reset()
     sink.set_time(iteration=0)
     sink.set_context(side=side)
     sink.log_path("truth", truth)
@@ -500,6 +507,7 @@ def _dress_arm(
         rig.peaks.wrist_windowed,
         rig.peaks.wrist_combined,
         dict(rig.peaks.person),
+        dict(rig.peaks.person_sustained),
         plan.perceived,
         sources,
     )
