@@ -285,3 +285,5 @@ def test_sustained_person_force_is_the_largest_windowed_mean() -> None:
     assert peaks.person == {} and peaks.person_sustained == {} and peaks.person_max() == 0.0
     peaks.note_person({"hand": 3.0})
     assert peaks.person_sustained == {"hand": 3.0}  # the window starts again after a reset
+    with pytest.raises(ConfigError, match="window"):
+        Peaks(window=0)

@@ -121,7 +121,11 @@ class Peaks:
     wrist_combined: float = 0.0
     person: dict[str, float] = field(default_factory=dict)
     person_sustained: dict[str, float] = field(default_factory=dict)
-    _recent: dict[str, deque[float]] = field(default_factory=dict, repr=False)
+    _recent: dict[str, deque[float]] = field(default_factory=dict, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.window, bool) or not isinstance(self.window, int) or self.window < 1:
+            raise ConfigError("window", f"must be an integer >= 1 (ticks), got {self.window!r}")
 
     def reset(self) -> None:
         self.wrist_windowed = self.wrist_combined = 0.0
