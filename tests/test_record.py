@@ -160,7 +160,7 @@ def test_save_recording_reads_back(tmp_path: Path) -> None:
         sink.set_time(sim_time=data.time)
         sink.log_state(model, data)
         sink.log_force(np.array([0.1, 0.2, step]), 0.1 * step, 5.0)
-        sink.log_person_force(0.5 * step)
+        sink.log_person_force(0.5 * step, 0.25 * step)
     sink.log_path("executed", np.array([[0.0, 0], [0.5, 0.1]]))  # 2D: lifted to z = 0
     sink.log_detection(np.array([0.5, 0, 1]), np.array([0, 0, -6.0]), 6.0)
     energies = [12.5, 7.25, 3.0]
@@ -190,6 +190,7 @@ def test_save_recording_reads_back(tmp_path: Path) -> None:
         "/signals/force/right/windowed",
         "/signals/force/right/threshold",
         "/signals/person_force/right",
+        "/signals/person_force/right/sustained",
         "/signals/energy/right",
         "/perception/depth",
         "/perception/labels",

@@ -139,6 +139,10 @@ class Peaks:
     def person_sustained_max(self) -> float:
         return max(self.person_sustained.values(), default=0.0)
 
+    def person_sustained_now(self) -> float:
+        """The current window's mean force on the most loaded part (N), for the viewer."""
+        return max((math.fsum(r) / len(r) for r in self._recent.values() if r), default=0.0)
+
     def note_person(self, forces: Mapping[str, float]) -> None:
         for part, v in forces.items():
             self.person[part] = max(self.person.get(part, 0.0), v)
@@ -328,7 +332,7 @@ class DressingRig:
             return
         sink.set_time(sim_time=self.timing.sim_time)
         sink.log_force(sample.reading, sample.F, self.force_config.threshold)
-        sink.log_person_force(max(forces.values()))
+        sink.log_person_force(max(forces.values()), self.peaks.person_sustained_now())
         if self.ticks % self.config.log_every == 0:
             sink.log_state(self.scene.model, self.scene.data)
         if self.ticks % self.config.cloth_log_every == 0:

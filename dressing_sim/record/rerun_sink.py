@@ -392,10 +392,15 @@ class RerunSink:
             self._style(entity, name, _FORCE_SERIES[name])
             self._rec.log(entity, rr.Scalars([float(value)]))
 
-    def log_person_force(self, value: float) -> None:
+    def log_person_force(self, value: float, sustained: float | None = None) -> None:
         entity = self._scoped("signals/person_force")
         self._style(entity, "person force", (200, 80, 0))
         self._rec.log(entity, rr.Scalars([float(value)]))
+        if sustained is not None:
+            # The mean over the force window: what the safety tiers are stated for.
+            entity = self._scoped("signals/person_force", "sustained")
+            self._style(entity, "person force, window mean", (120, 40, 0))
+            self._rec.log(entity, rr.Scalars([float(sustained)]))
 
     def log_energy(self, iteration: int, energy: float) -> None:
         self.set_time(iteration=iteration)

@@ -133,7 +133,7 @@ class Sink(Protocol):
 
     def log_force(self, raw: np.ndarray, windowed: float, threshold: float) -> None: ...
 
-    def log_person_force(self, value: float) -> None: ...
+    def log_person_force(self, value: float, sustained: float | None = None) -> None: ...
 
     def log_energy(self, iteration: int, energy: float) -> None: ...
 
@@ -198,7 +198,7 @@ class NullSink:
     def log_force(self, raw: np.ndarray, windowed: float, threshold: float) -> None:
         pass
 
-    def log_person_force(self, value: float) -> None:
+    def log_person_force(self, value: float, sustained: float | None = None) -> None:
         pass
 
     def log_energy(self, iteration: int, energy: float) -> None:
