@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Annotated, Any, Union
 
 import tyro
 
+from dressing_sim._checks import integer, real
 from dressing_sim.errors import ConfigError, DressingSimError
 from dressing_sim.synthetic.benchmark import SyntheticConfig
 
@@ -35,8 +36,7 @@ class Synthetic:
         from dressing_sim.synthetic.runner import run_synthetic
 
         sink = _rerun_sink(self.rerun, "synthetic")
-        if self.rerun_pairs < 0:
-            raise ConfigError("rerun_pairs", f"must be >= 0, got {self.rerun_pairs}")
+        integer("rerun_pairs", self.rerun_pairs, 0)
         result = run_synthetic(self.config, self.out, figures=self.figures)
         print(result["table"], end="")
         print(f"wrote {self.out}/results.json, table1.md, config.json and figures")
@@ -112,8 +112,7 @@ class BenchSynthetic:
     def run(self) -> int:
         from dressing_sim.synthetic.benchmark import time_table_i
 
-        if self.repeats < 1:
-            raise ConfigError("repeats", f"must be >= 1, got {self.repeats}")
+        integer("repeats", self.repeats, 1)
         stats = time_table_i(SyntheticConfig(pairs=self.pairs, jobs=self.jobs), self.repeats)
         walls = ", ".join(f"{w:.2f}" for w in stats["wall_times"])
         print(
@@ -135,10 +134,8 @@ class BenchScene:
     def run(self) -> int:
         from dressing_sim.scene.bench import bench_scene
 
-        if self.repeats < 1:
-            raise ConfigError("repeats", f"must be >= 1, got {self.repeats}")
-        if not 0 < self.seconds <= 60:
-            raise ConfigError("seconds", f"must be in (0, 60] s, got {self.seconds}")
+        integer("repeats", self.repeats, 1)
+        real("seconds", self.seconds, 0.0, 60.0, "s", lo_open=True)
         print(
             "| cloth | integrator | jacket | vertices | timestep (s) "
             "| real-time factor (median) | runs | collision | constraint solver | rest |"
@@ -173,8 +170,7 @@ class BenchTrial:
     def run(self) -> int:
         from dressing_sim.dressing.bench import bench_trial, format_bench
 
-        if self.repeats < 1:
-            raise ConfigError("repeats", f"must be >= 1, got {self.repeats}")
+        integer("repeats", self.repeats, 1)
         config = self.trial.config()
         if self.both_arms:
             config = replace(config, beyond_jacket_reach=True)
@@ -265,8 +261,7 @@ class Snapshot:
     def run(self) -> int:
         from dressing_sim.scene.render import snapshot
 
-        if not 0 <= self.settle <= 30:
-            raise ConfigError("settle", f"must be in [0, 30] s, got {self.settle}")
+        real("settle", self.settle, 0.0, 30.0, "s")
         scene = self.scene.build()
         scene.run_for(self.settle)  # let the jacket drape
         snapshot(scene, self.out, width=self.width, height=self.height)
@@ -307,8 +302,7 @@ class UserNew:
     def run(self) -> int:
         from dressing_sim.users import random_user, save_profile
 
-        if self.seed < 0:
-            raise ConfigError("seed", f"must be >= 0, got {self.seed}")
+        integer("seed", self.seed, 0)
         if self.out.suffix != ".toml":
             raise ConfigError("out", f"must be a .toml file, got {str(self.out)!r}")
         try:
@@ -343,8 +337,7 @@ def _profile(user: str | None, user_file: Path | None, random_seed: int | None =
     if user_file is not None:
         return load_profile(user_file)
     if random_seed is not None:
-        if random_seed < 0:
-            raise ConfigError("random_user", f"must be a seed >= 0, got {random_seed}")
+        integer("random_user", random_seed, 0, note="(a seed)")
         return random_user(random_seed)
     name = user or "user1"
     if name.startswith("random") and name[6:].isdigit():
@@ -391,17 +384,13 @@ class TrialArgs:
     side across the back); to study that failure."""
 
     def config(self, optimiser: str | None = None) -> Any:
-        import math
 
         from dressing_sim.dressing.trial import TrialConfig
         from dressing_sim.sensing.force import ForceConfig
 
-        if not (math.isfinite(self.threshold) and self.threshold > 0):
-            raise ConfigError("threshold", f"must be a finite number > 0 N, got {self.threshold}")
-        if self.window < 1:
-            raise ConfigError("window", f"must be an integer >= 1 sample, got {self.window}")
-        if self.t_max < 1:
-            raise ConfigError("t_max", f"must be an integer >= 1, got {self.t_max}")
+        real("threshold", self.threshold, 0.0, unit="N", lo_open=True)
+        integer("window", self.window, 1, unit="samples")
+        integer("t_max", self.t_max, 1)
         return TrialConfig(
             optimiser=optimiser or self.optimiser,
             learning_rate=self.learning_rate,

@@ -8,6 +8,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from dressing_sim.errors import ConfigError
 
 
@@ -45,13 +47,20 @@ def write_text_atomic(path: Path, text: str) -> None:
         raise
 
 
+def _plain(value: object) -> Any:
+    """NumPy scalars (accepted by the config checks) as the Python numbers they hold."""
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"Object of type {type(value).__name__} is not JSON serializable")
+
+
 def write_json_atomic(path: Path, payload: Any, *, indent: int | None = 2) -> None:
-    write_text_atomic(path, json.dumps(payload, indent=indent) + "\n")
+    write_text_atomic(path, json.dumps(payload, indent=indent, default=_plain) + "\n")
 
 
 def append_jsonl(path: Path, record: Any) -> None:
     """Append one JSON line and flush it to disk, so an interrupted run keeps it."""
     with open(path, "a") as fh:
-        fh.write(json.dumps(record) + "\n")
+        fh.write(json.dumps(record, default=_plain) + "\n")
         fh.flush()
         os.fsync(fh.fileno())

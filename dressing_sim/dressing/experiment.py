@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from dressing_sim._checks import integer
 from dressing_sim.dressing.trial import TrialConfig, run_trial
 from dressing_sim.errors import ConfigError, DatasetError
 from dressing_sim.io import append_jsonl, ensure_dir, write_json_atomic, write_text_atomic
@@ -86,10 +87,8 @@ def run_trials(
     on_record: Callable[[dict[str, Any]], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Run ``trials`` trials per (profile, config) and append each record to trials.jsonl."""
-    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
-        raise ConfigError("trials", f"must be an integer >= 1; got {trials!r}")
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 0:
-        raise ConfigError("jobs", f"must be an integer >= 0 (0: one per core); got {jobs!r}")
+    integer("trials", trials, 1)
+    integer("jobs", jobs, 0, note="(0: one per core)")
     jobs = jobs or (os.cpu_count() or 1)
     if sink is not None and jobs > 1:
         raise ConfigError("rerun", "recording needs --jobs 1 (one process writes the recording)")

@@ -15,13 +15,13 @@ The trial records what happened (``unstable``, ``safety_abort``...) and the expe
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
+from dressing_sim._checks import real
 from dressing_sim.errors import ConfigError, InvalidName
 
 if TYPE_CHECKING:
@@ -46,10 +46,9 @@ class FaultConfig:
     def __post_init__(self) -> None:
         if self.kind not in FAULTS:
             raise InvalidName("fault.kind", self.kind, FAULTS)
-        for name, lo, hi in (("at", 0.0, 1e4), ("magnitude", 0.0, 1e9), ("duration", 0.0, 10.0)):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and lo <= value <= hi):
-                raise ConfigError(f"fault.{name}", f"must be in [{lo:g}, {hi:g}]; got {value!r}")
+        real("fault.at", self.at, 0.0, 1e4, "s")
+        real("fault.magnitude", self.magnitude, 0.0, 1e9)
+        real("fault.duration", self.duration, 0.0, 10.0, "s")
 
 
 class FaultInjector:

@@ -11,7 +11,6 @@ pipeline, not IK, decides what that contact means.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -19,7 +18,8 @@ import mink
 import mujoco
 import numpy as np
 
-from dressing_sim.errors import ConfigError, ProbeAborted
+from dressing_sim._checks import real
+from dressing_sim.errors import ProbeAborted
 from dressing_sim.scene.compose import DressingScene
 from dressing_sim.scene.robot import ARM_JOINTS, GRIP_DOWN, SIDES, load_baxter_spec
 
@@ -48,16 +48,11 @@ class MotionConfig:
     head (m); 0-0.1."""
 
     def __post_init__(self) -> None:
-        for name, lo, hi in (
-            ("speed", 0.01, 0.5),
-            ("control_rate", 20.0, 500.0),
-            ("settle_time", 0.0, 5.0),
-            ("arrive_tolerance", 0.001, 0.05),
-            ("collision_margin", 0.0, 0.1),
-        ):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and lo <= value <= hi):
-                raise ConfigError(f"motion.{name}", f"must be in [{lo:g}, {hi:g}]; got {value!r}")
+        real("motion.speed", self.speed, 0.01, 0.5, "m/s")
+        real("motion.control_rate", self.control_rate, 20.0, 500.0, "Hz")
+        real("motion.settle_time", self.settle_time, 0.0, 5.0, "s")
+        real("motion.arrive_tolerance", self.arrive_tolerance, 0.001, 0.05, "m")
+        real("motion.collision_margin", self.collision_margin, 0.0, 0.1, "m")
 
     @property
     def step(self) -> float:

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dressing_sim._checks import real
 from dressing_sim.errors import ConfigError
 from dressing_sim.scene.robot import SIDES
 from dressing_sim.users import UserProfile
@@ -78,10 +79,8 @@ def second_arm_reach(
     ``step_deg`` is the grid step (deg) over each of :data:`SCAN_JOINTS`; ``clearance`` (m) how
     far behind the back plane the hand centre must be.
     """
-    if not (math.isfinite(step_deg) and 1.0 <= step_deg <= 30.0):
-        raise ConfigError("step_deg", f"must be in [1, 30] deg; got {step_deg!r}")
-    if not (math.isfinite(clearance) and 0.0 <= clearance <= 0.3):
-        raise ConfigError("clearance", f"must be in [0, 0.3] m; got {clearance!r}")
+    real("step_deg", step_deg, 1.0, 30.0, "deg")
+    real("clearance", clearance, 0.0, 0.3, "m")
     offset = np.asarray(grip_offset, dtype=float)
     if offset.shape != (3,) or not np.all(np.isfinite(offset)):
         raise ConfigError("grip_offset", f"must be 3 finite numbers (m); got {grip_offset!r}")

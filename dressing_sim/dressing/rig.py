@@ -27,9 +27,10 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from dressing_sim._checks import integer, real
 from dressing_sim.dressing.motion import MotionConfig, RobotIK
 from dressing_sim.dressing.person import PersonFollower
-from dressing_sim.errors import ConfigError, ProbeAborted, SimulationUnstable
+from dressing_sim.errors import ProbeAborted, SimulationUnstable
 from dressing_sim.record.sink import NullSink, Sink
 from dressing_sim.scene.compose import DressingScene
 from dressing_sim.scene.human import SEGMENTS
@@ -71,18 +72,12 @@ class RigConfig:
     """Log the jacket mesh every this many control ticks; >= 1."""
 
     def __post_init__(self) -> None:
-        for name, lo, hi in (
-            ("tether", 0.2, 0.6),
-            ("back_clearance", 0.0, 0.3),
-            ("backoff", 0.0, 0.2),
-        ):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and lo <= value <= hi):
-                raise ConfigError(f"rig.{name}", f"must be in [{lo:g}, {hi:g}] m; got {value!r}")
-        for name in ("log_every", "cloth_log_every"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"rig.{name}", f"must be an integer >= 1; got {value!r}")
+        real("rig.tether", self.tether, 0.2, 0.6, "m")
+        real("rig.follow", self.follow, 0.0, 1.0)
+        real("rig.back_clearance", self.back_clearance, 0.0, 0.3, "m")
+        real("rig.backoff", self.backoff, 0.0, 0.2, "m")
+        integer("rig.log_every", self.log_every, 1, unit="ticks")
+        integer("rig.cloth_log_every", self.cloth_log_every, 1, unit="ticks")
 
 
 @dataclass
@@ -124,8 +119,7 @@ class Peaks:
     _recent: dict[str, deque[float]] = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self) -> None:
-        if isinstance(self.window, bool) or not isinstance(self.window, int) or self.window < 1:
-            raise ConfigError("window", f"must be an integer >= 1 (ticks), got {self.window!r}")
+        integer("window", self.window, 1, unit="ticks")
 
     def reset(self) -> None:
         self.wrist_windowed = self.wrist_combined = 0.0

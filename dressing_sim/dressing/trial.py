@@ -17,13 +17,13 @@ the profile for this evaluation only; nothing in the loop sees it.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 
+from dressing_sim._checks import integer, real
 from dressing_sim.dressing.faults import FaultConfig, FaultInjector
 from dressing_sim.dressing.motion import MotionConfig
 from dressing_sim.dressing.person import PersonFollower
@@ -94,24 +94,18 @@ class TrialConfig:
             raise InvalidName("jacket", self.jacket, JACKET_RESOLUTIONS)
         if self.perception not in PERCEPTION_MODES:
             raise InvalidName("perception", self.perception, PERCEPTION_MODES)
-        _check("learning_rate", self.learning_rate, 1e-4, 0.2)
-        _check("tau_energy", self.tau_energy, 0.0, 1e6)
-        _check("sensor_noise", self.sensor_noise, 0.0, 5.0)
-        _check("approach", self.approach, 0.02, 0.3)
-        _check("settle", self.settle, 0.0, 10.0)
-        _check("w0_offset", self.w0_offset, 0.0, 0.2)
+        real("learning_rate", self.learning_rate, 1e-4, 0.2, "m")
+        real("tau_energy", self.tau_energy, 0.0, 1e6, "N")
+        real("sensor_noise", self.sensor_noise, 0.0, 5.0, "N")
+        real("approach", self.approach, 0.02, 0.3, "m")
+        real("settle", self.settle, 0.0, 10.0, "s")
+        real("w0_offset", self.w0_offset, 0.0, 0.2, "m")
         if not isinstance(self.beyond_jacket_reach, bool):
             raise ConfigError(
                 "beyond_jacket_reach", f"must be true or false; got {self.beyond_jacket_reach!r}"
             )
-        if (
-            isinstance(self.t_max, bool)
-            or not isinstance(self.t_max, int)
-            or not 1 <= self.t_max <= 50
-        ):
-            raise ConfigError("t_max", f"must be an integer in [1, 50]; got {self.t_max!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError("seed", f"must be an integer >= 0; got {self.seed!r}")
+        integer("t_max", self.t_max, 1, 50)
+        integer("seed", self.seed, 0)
 
     def force_config(self) -> ForceConfig:
         f = self.force
@@ -126,12 +120,6 @@ class TrialConfig:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
-
-
-def _check(name: str, value: object, lo: float, hi: float) -> None:
-    ok = isinstance(value, int | float) and not isinstance(value, bool)
-    if not (ok and math.isfinite(float(value)) and lo <= float(value) <= hi):  # type: ignore[arg-type]
-        raise ConfigError(name, f"must be a finite number in [{lo:g}, {hi:g}]; got {value!r}")
 
 
 @dataclass(frozen=True)

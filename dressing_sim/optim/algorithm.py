@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from dressing_sim._checks import integer, real
 from dressing_sim.errors import ConfigError, ProbeAborted
 from dressing_sim.optim.probe import ForceProbe
 from dressing_sim.optim.rules import UpdateRule, mean_state
@@ -61,29 +62,12 @@ class OptimiserConfig:
     the path, and every extra waypoint costs one more motion per iteration."""
 
     def __post_init__(self) -> None:
-        if not math.isfinite(self.tau_g) or self.tau_g < 0:
-            raise ConfigError("tau_g", f"must be a finite number >= 0, got {self.tau_g!r}")
-        if not math.isfinite(self.tau_energy) or self.tau_energy < 0:
-            raise ConfigError(
-                "tau_energy", f"must be a finite number >= 0, got {self.tau_energy!r}"
-            )
-        if (
-            isinstance(self.max_waypoints, bool)
-            or not isinstance(self.max_waypoints, int)
-            or (self.max_waypoints < 2)
-        ):
-            raise ConfigError(
-                "max_waypoints", f"must be an integer >= 2, got {self.max_waypoints!r}"
-            )
-        if isinstance(self.t_max, bool) or not isinstance(self.t_max, int) or self.t_max < 1:
-            raise ConfigError("t_max", f"must be an integer >= 1, got {self.t_max!r}")
-        bound = self.max_detections_per_segment
-        if bound is not None and (
-            isinstance(bound, bool) or not isinstance(bound, int) or bound < 1
-        ):
-            raise ConfigError(
-                "max_detections_per_segment", f"must be an integer >= 1, got {bound!r}"
-            )
+        real("tau_g", self.tau_g, 0.0, unit="N")
+        real("tau_energy", self.tau_energy, 0.0, unit="N")
+        integer("max_waypoints", self.max_waypoints, 2)
+        integer("t_max", self.t_max, 1)
+        if self.max_detections_per_segment is not None:
+            integer("max_detections_per_segment", self.max_detections_per_segment, 1)
 
 
 @dataclass(frozen=True)

@@ -36,20 +36,11 @@ from typing import ClassVar
 
 import numpy as np
 
+from dressing_sim._checks import real
 from dressing_sim.errors import ConfigError, InvalidName
 
 State = dict[str, np.ndarray]
 """Per-axis state arrays of a rule, by name (e.g. ``{"m": ..., "v": ...}``)."""
-
-
-def _check_positive(field: str, value: float) -> None:
-    if not np.isfinite(value) or value <= 0.0:
-        raise ConfigError(field, f"must be a finite number > 0, got {value!r}")
-
-
-def _check_unit_interval(field: str, value: float) -> None:
-    if not np.isfinite(value) or not 0.0 <= value < 1.0:
-        raise ConfigError(field, f"must be in [0, 1), got {value!r}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -63,7 +54,7 @@ class UpdateRule(ABC):
     """Step size alpha (path units per unit of normalised force; for SGD, per unit force)."""
 
     def __post_init__(self) -> None:
-        _check_positive("learning_rate", self.learning_rate)
+        real("learning_rate", self.learning_rate, 0.0, lo_open=True)
 
     def init_state(self, dim: int) -> State:
         """The state before the first iteration: zeros per axis."""
@@ -106,7 +97,7 @@ class Momentum(UpdateRule):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _check_unit_interval("momentum", self.momentum)
+        real("momentum", self.momentum, 0.0, 1.0, hi_open=True)
 
     def step(self, state: State, g: np.ndarray, t: int) -> tuple[np.ndarray, State]:
         u = self.momentum * state["u"] + self.learning_rate * g
@@ -125,7 +116,7 @@ class Adagrad(UpdateRule):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _check_positive("eps", self.eps)
+        real("eps", self.eps, 0.0, lo_open=True)
 
     def step(self, state: State, g: np.ndarray, t: int) -> tuple[np.ndarray, State]:
         big_g = state["G"] + g * g
@@ -153,8 +144,8 @@ class RMSProp(UpdateRule):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _check_unit_interval("decay", self.decay)
-        _check_positive("eps", self.eps)
+        real("decay", self.decay, 0.0, 1.0, hi_open=True)
+        real("eps", self.eps, 0.0, lo_open=True)
 
     def step(self, state: State, g: np.ndarray, t: int) -> tuple[np.ndarray, State]:
         v = self.decay * state["v"] + (1.0 - self.decay) * g * g
@@ -178,9 +169,9 @@ class Adam(UpdateRule):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _check_unit_interval("beta1", self.beta1)
-        _check_unit_interval("beta2", self.beta2)
-        _check_positive("eps", self.eps)
+        real("beta1", self.beta1, 0.0, 1.0, hi_open=True)
+        real("beta2", self.beta2, 0.0, 1.0, hi_open=True)
+        real("eps", self.eps, 0.0, lo_open=True)
 
     def step(self, state: State, g: np.ndarray, t: int) -> tuple[np.ndarray, State]:
         m = self.beta1 * state["m"] + (1.0 - self.beta1) * g

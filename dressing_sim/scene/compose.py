@@ -20,6 +20,7 @@ import mujoco
 import numpy as np
 from dm_control.mujoco import Physics, wrapper
 
+from dressing_sim._checks import real
 from dressing_sim.errors import ConfigError, InvalidName, ModelError
 from dressing_sim.scene.human import HumanBody, HumanHandles, build_human
 from dressing_sim.scene.jacket import (
@@ -63,16 +64,11 @@ class SceneOptions:
             raise InvalidName("jacket", self.jacket, JACKET_RESOLUTIONS)
         if self.cloth not in CLOTH_MODELS:
             raise InvalidName("cloth", self.cloth, CLOTH_MODELS)
-        for name, lo, hi in (
-            ("timestep", 1e-4, 0.005),
-            ("hold_above_shoulder", -0.3, 0.5),
-            ("hold_behind_back", 0.05, 0.8),
-            ("camera_height", 1.5, 4.0),
-            ("camera_fovy", 20.0, 120.0),
-        ):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and lo <= value <= hi):
-                raise ConfigError(name, f"must be in [{lo}, {hi}], got {value!r}")
+        real("timestep", self.timestep, 1e-4, 0.005, "s")
+        real("hold_above_shoulder", self.hold_above_shoulder, -0.3, 0.5, "m")
+        real("hold_behind_back", self.hold_behind_back, 0.05, 0.8, "m")
+        real("camera_height", self.camera_height, 1.5, 4.0, "m")
+        real("camera_fovy", self.camera_fovy, 20.0, 120.0, "deg")
 
     def jacket_options(self) -> JacketOptions:
         return JacketOptions(resolution=self.jacket, timestep=self.timestep, cloth_model=self.cloth)

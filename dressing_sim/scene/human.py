@@ -35,7 +35,6 @@ import argparse
 import dataclasses
 import itertools
 import math
-import numbers
 import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -47,6 +46,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from dressing_sim._checks import is_real, real
 from dressing_sim.errors import ConfigError, InvalidName, ModelError
 
 FloatArray = NDArray[np.float64]
@@ -191,7 +191,7 @@ class HumanBody:
                 _check_joint_range(f.name, value)
             else:
                 lo, hi = f.metadata["bounds"]
-                _check_number(f.name, value, lo, hi, f.metadata["unit"])
+                real(f.name, value, lo, hi, f.metadata["unit"])
         max_torso = self.shoulder_width - 2.0 * self.upper_arm_radius
         if self.torso_width > max_torso + 1e-12:
             raise ConfigError(
@@ -232,8 +232,8 @@ class HumanBody:
         torso depth scale with sqrt(mass / stature) from the 1.75 m / 75 kg reference (a
         cylinder's volume ~ r^2 L). ``overrides`` replace any computed field.
         """
-        _check_number("stature", stature, 1.40, 2.10, "m")
-        _check_number("mass", mass, 40.0, 150.0, "kg")
+        real("stature", stature, 1.40, 2.10, "m")
+        real("mass", mass, 40.0, 150.0, "kg")
         girth = math.sqrt((mass / 75.0) / (stature / 1.75))
         shoulder_width = 0.215 * stature
         upper_arm_radius = 0.045 * girth
@@ -324,23 +324,11 @@ def _joint_group(joint: str) -> str:
     return joint.split("_", 1)[0]
 
 
-def _is_real(value: object) -> bool:
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
-
-
-def _check_number(name: str, value: object, lo: float, hi: float, unit: str) -> None:
-    number = float(value) if _is_real(value) else math.nan  # type: ignore[arg-type]
-    if not (math.isfinite(number) and lo <= number <= hi):
-        raise ConfigError(
-            name, f"must be a finite number in [{lo:g}, {hi:g}] {unit}; got {value!r}"
-        )
-
-
 def _check_joint_range(name: str, value: object) -> None:
     ok = (
         isinstance(value, tuple | list)
         and len(value) == 2
-        and all(_is_real(v) and math.isfinite(float(v)) for v in value)
+        and all(is_real(v) and math.isfinite(float(v)) for v in value)
     )
     if ok:
         lo, hi = float(value[0]), float(value[1])  # type: ignore[index]
@@ -777,7 +765,7 @@ def arm_pose_to_qpos(
     for i, joint in enumerate(ARM_JOINTS):
         lo, hi = body.joint_range(joint)
         value = values[joint]
-        if not (_is_real(value) and math.isfinite(float(value))):
+        if not (is_real(value) and math.isfinite(float(value))):
             raise ConfigError(joint, f"must be a finite angle in rad; got {value!r}")
         if clip:
             value = min(max(float(value), lo), hi)

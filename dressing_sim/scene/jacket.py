@@ -34,6 +34,7 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from dressing_sim._checks import integer, real
 from dressing_sim.errors import ConfigError, InvalidName, ModelError
 
 FloatArray = NDArray[np.float64]
@@ -49,12 +50,6 @@ CLOTH_MODELS: dict[str, str] = {"edge": "implicitfast", "elastic": "discrete"}
 # diverged at 18 and 30 and was stable at 9 and 6; these keep a margin of about 3.
 _FOLD_DAMPING_BOUND = 6.0
 _FOLD_STIFFNESS_BOUND = 10.0
-
-
-def _check_range(name: str, value: float, lo: float, hi: float, unit: str) -> None:
-    if not (math.isfinite(value) and lo <= value <= hi):
-        unit = f" {unit}" if unit else ""
-        raise ConfigError(name, f"must be in [{lo:g}, {hi:g}]{unit}; got {value!r}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -118,36 +113,32 @@ class JacketOptions:
             raise InvalidName("resolution", self.resolution, RESOLUTIONS)
         if self.cloth_model not in CLOTH_MODELS:
             raise InvalidName("cloth_model", self.cloth_model, CLOTH_MODELS)
-        _check_range("width", self.width, 0.6, 1.2, "m")
-        _check_range("height", self.height, 0.35, 0.8, "m")
-        _check_range("shoulder_spacing", self.shoulder_spacing, 0.25, 0.6, "m")
-        _check_range("armhole_half_width", self.armhole_half_width, 0.07, 0.15, "m")
-        _check_range("armhole_half_height", self.armhole_half_height, 0.07, 0.16, "m")
-        _check_range("strap_width", self.strap_width, 0.03, 0.12, "m")
-        _check_range("grip_half_width", self.grip_half_width, 0.01, 0.04, "m")
+        real("width", self.width, 0.6, 1.2, "m")
+        real("height", self.height, 0.35, 0.8, "m")
+        real("shoulder_spacing", self.shoulder_spacing, 0.25, 0.6, "m")
+        real("armhole_half_width", self.armhole_half_width, 0.07, 0.15, "m")
+        real("armhole_half_height", self.armhole_half_height, 0.07, 0.16, "m")
+        real("strap_width", self.strap_width, 0.03, 0.12, "m")
+        real("grip_half_width", self.grip_half_width, 0.01, 0.04, "m")
         if self.grip_half_width > self.strap_width - 0.015:
             raise ConfigError(
                 "grip_half_width",
                 f"must be at most strap_width - 0.015 = {self.strap_width - 0.015:g} m",
             )
-        _check_range("mass", self.mass, 0.3, 0.6, "kg")
-        _check_range("edge_timeconst", self.edge_timeconst, 0.004, 0.1, "s")
-        _check_range("fold_stiffness", self.fold_stiffness, 0.0, 1000.0, "N/m")
-        _check_range("fold_damping", self.fold_damping, 0.0, 1.0, "N s/m")
-        _check_range("young", self.young, 1e3, 1e8, "Pa")
-        _check_range("poisson", self.poisson, 0.0, 0.49, "")
-        _check_range("thickness", self.thickness, 1e-4, 5e-3, "m")
-        _check_range("damping", self.damping, 0.0, 0.1, "s")
-        _check_range("friction", self.friction, 0.0, 2.0, "")
-        _check_range("radius", self.radius, 1e-3, 1e-2, "m")
-        _check_range("margin", self.margin, 0.0, 1e-2, "m")
-        _check_range("timestep", self.timestep, 2.5e-4, 4e-3, "s")
-        if isinstance(self.solver_iterations, bool) or not isinstance(self.solver_iterations, int):
-            raise ConfigError(
-                "solver_iterations", f"must be an integer; got {self.solver_iterations!r}"
-            )
-        _check_range("solver_iterations", self.solver_iterations, 5, 1000, "")
-        _check_range("solver_tolerance", self.solver_tolerance, 1e-12, 1e-3, "")
+        real("mass", self.mass, 0.3, 0.6, "kg")
+        real("edge_timeconst", self.edge_timeconst, 0.004, 0.1, "s")
+        real("fold_stiffness", self.fold_stiffness, 0.0, 1000.0, "N/m")
+        real("fold_damping", self.fold_damping, 0.0, 1.0, "N s/m")
+        real("young", self.young, 1e3, 1e8, "Pa")
+        real("poisson", self.poisson, 0.0, 0.49)
+        real("thickness", self.thickness, 1e-4, 5e-3, "m")
+        real("damping", self.damping, 0.0, 0.1, "s")
+        real("friction", self.friction, 0.0, 2.0)
+        real("radius", self.radius, 1e-3, 1e-2, "m")
+        real("margin", self.margin, 0.0, 1e-2, "m")
+        real("timestep", self.timestep, 2.5e-4, 4e-3, "s")
+        integer("solver_iterations", self.solver_iterations, 5, 1000)
+        real("solver_tolerance", self.solver_tolerance, 1e-12, 1e-3)
         if self.cloth_model == "edge" and self.edge_timeconst < 2 * self.timestep:
             raise ConfigError(
                 "edge_timeconst", f"must be at least 2 * timestep = {2 * self.timestep:g} s"
@@ -749,7 +740,7 @@ def buckling_seed(layout: JacketLayout, amplitude: float = 0.01) -> FloatArray:
     edge, at the hem and at the grip patches, breaks the symmetry. Add it to
     ``rest_positions`` and let the jacket settle for a few seconds before the task starts.
     """
-    _check_range("amplitude", amplitude, 0.0, 0.05, "m")
+    real("amplitude", amplitude, 0.0, 0.05, "m")
     o = layout.options
     p = layout.rest_positions
     u = p[:, 1] - 0.5 * (p[:, 1].min() + p[:, 1].max())

@@ -41,12 +41,12 @@ sample when s > tau_f, and a ramp is detected only when its slope exceeds
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from dressing_sim._checks import integer, real
 from dressing_sim.errors import ConfigError, InvalidName, SimulationUnstable
 
 FloatArray = NDArray[np.float64]
@@ -62,24 +62,6 @@ DETECT_MODES: tuple[str, ...] = ("both", "rising")
 #: N) and is not what this models. At this level the windowed F of noise alone stays below
 #: about 1.5 N over 200 000 samples, well under tau_f = 5 N.
 NOISE_LEVEL: float = 0.3
-
-
-def _check_real(name: str, value: object, lo: float, hi: float, unit: str) -> float:
-    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-    number = float(value) if ok else math.nan  # type: ignore[arg-type]
-    if not (math.isfinite(number) and lo <= number <= hi):
-        raise ConfigError(
-            name, f"must be a finite number in [{lo:g}, {hi:g}] {unit}; got {value!r}"
-        )
-    return number
-
-
-def _check_int(name: str, value: object, lo: int, hi: int | None) -> int:
-    ok = isinstance(value, (int, np.integer)) and not isinstance(value, bool)
-    if not ok or value < lo or (hi is not None and value > hi):  # type: ignore[operator]
-        valid = f"an integer >= {lo}" if hi is None else f"an integer in [{lo}, {hi}]"
-        raise ConfigError(name, f"must be {valid}; got {value!r}")
-    return int(value)  # type: ignore[call-overload]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -102,11 +84,11 @@ class ForceConfig:
     force that drops also counts) or "rising" (F > threshold: only a growing force)."""
 
     def __post_init__(self) -> None:
-        _check_real("rate_hz", self.rate_hz, 1.0, 1000.0, "Hz")
-        _check_int("window", self.window, 1, None)
-        _check_real("threshold", self.threshold, math.ulp(0.0), math.inf, "N (> 0)")
-        _check_real("noise_std", self.noise_std, 0.0, 100.0, "N")
-        _check_int("noise_seed", self.noise_seed, 0, None)
+        real("rate_hz", self.rate_hz, 1.0, 1000.0, "Hz")
+        integer("window", self.window, 1, unit="samples")
+        real("threshold", self.threshold, 0.0, unit="N", lo_open=True)
+        real("noise_std", self.noise_std, 0.0, 100.0, "N")
+        integer("noise_seed", self.noise_seed, 0)
         if self.detect not in DETECT_MODES:
             raise InvalidName("detect", str(self.detect), DETECT_MODES)
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import NamedTuple
 
+from dressing_sim._checks import real
 from dressing_sim.errors import ConfigError, InvalidName, SimulationUnstable
 
 #: ISO/TS 15066:2016 Annex A quasi-static contact force limits per body region (N).
@@ -102,14 +103,6 @@ class SafetyEvent(NamedTuple):
     """The person body part, or None when the windowed gripper force set the tier."""
 
 
-def _check_level(name: str, value: object, lo: float, hi: float) -> float:
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-    number = float(value) if ok else math.nan  # type: ignore[arg-type]
-    if not (math.isfinite(number) and lo < number < hi):
-        raise ConfigError(name, f"must be a finite number in ({lo:g}, {hi:g}) N; got {value!r}")
-    return number
-
-
 _LOWEST_ISO = min(ISO_QUASI_STATIC.values())
 
 
@@ -125,8 +118,8 @@ class SafetyConfig:
     contact force aborts the motion before it can reach an injury limit."""
 
     def __post_init__(self) -> None:
-        _check_level("warn", self.warn, 0.0, math.inf)
-        _check_level("abort", self.abort, self.warn, _LOWEST_ISO)
+        real("warn", self.warn, 0.0, unit="N", lo_open=True)
+        real("abort", self.abort, self.warn, _LOWEST_ISO, "N", lo_open=True, hi_open=True)
 
 
 class SafetyMonitor:
@@ -136,7 +129,7 @@ class SafetyMonitor:
         if not isinstance(config, SafetyConfig):
             raise ConfigError("config", f"must be a SafetyConfig; got {type(config).__name__}")
         self.config = config
-        self.trigger = _check_level("trigger", trigger, 0.0, config.warn)
+        self.trigger = real("trigger", trigger, 0.0, config.warn, "N", lo_open=True, hi_open=True)
         self.reset()
 
     def reset(self) -> None:

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from dressing_sim._checks import integer, real
 from dressing_sim.errors import ConfigError
 from dressing_sim.optim.algorithm import OptimisationResult, OptimiserConfig, optimise_path
 from dressing_sim.optim.rules import RULES, UpdateRule, make_rule, resolve_rule, rule_source
@@ -79,12 +80,9 @@ class SyntheticConfig:
             resolve_rule(name, "methods")
         if len(set(self.methods)) != len(self.methods):
             raise ConfigError("methods", "lists a method more than once")
-        if self.pairs < 1:
-            raise ConfigError("pairs", f"must be >= 1, got {self.pairs}")
-        if self.jobs < 0:
-            raise ConfigError("jobs", f"must be >= 0 (0 = one per core), got {self.jobs}")
-        if not np.isfinite(self.step) or self.step <= 0:
-            raise ConfigError("step", f"must be a finite number > 0, got {self.step!r}")
+        integer("pairs", self.pairs, 1)
+        integer("jobs", self.jobs, 0, note="(0: one per core)")
+        real("step", self.step, 0.0, lo_open=True)
         for method in self.methods:
             self.rule(method)  # validates the hyperparameters once, up front
 

@@ -24,13 +24,13 @@ points (within 1e-9).
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from dressing_sim._checks import integer, real
 from dressing_sim.errors import ConfigError, DatasetError
 from dressing_sim.io import write_json_atomic
 
@@ -70,17 +70,14 @@ class GeneratorConfig:
 
     def __post_init__(self) -> None:
         for name in ("length", "amplitude", "offset_max"):
-            value = getattr(self, name)
-            if not math.isfinite(value) or value <= 0:
-                raise ConfigError(name, f"must be a finite number > 0, got {value!r}")
-        if not 0 <= self.offset_min <= self.offset_max:
-            raise ConfigError("offset_min", "must be in [0, offset_max]")
+            real(name, getattr(self, name), 0.0, lo_open=True)
+        real("offset_min", self.offset_min, 0.0, self.offset_max)
+        real("middle_min", self.middle_min, 0.0, 1.0, lo_open=True, hi_open=True)
+        real("middle_max", self.middle_max, 0.0, 1.0, lo_open=True, hi_open=True)
         if not 0 < self.middle_min <= self.middle_max < 1:
             raise ConfigError("middle_min", "need 0 < middle_min <= middle_max < 1")
-        if self.modes < 1:
-            raise ConfigError("modes", f"must be >= 1, got {self.modes}")
-        if self.samples < 3:
-            raise ConfigError("samples", f"must be >= 3, got {self.samples}")
+        integer("modes", self.modes, 1)
+        integer("samples", self.samples, 3)
 
 
 def _curve(s: np.ndarray, amplitudes: np.ndarray, length: float) -> np.ndarray:
@@ -91,8 +88,7 @@ def _curve(s: np.ndarray, amplitudes: np.ndarray, length: float) -> np.ndarray:
 
 def generate_pairs(n: int, seed: int, config: GeneratorConfig | None = None) -> list[PathPair]:
     """``n`` random pairs from ``seed``; the same seed gives the same pairs."""
-    if n < 1:
-        raise ConfigError("pairs", f"must be >= 1, got {n}")
+    integer("pairs", n, 1)
     config = config or GeneratorConfig()
     rng = np.random.default_rng(seed)
     pairs = []

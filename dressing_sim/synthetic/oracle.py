@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from dressing_sim._checks import real
 from dressing_sim.errors import ConfigError
 from dressing_sim.optim.probe import Resistance
 from dressing_sim.synthetic.geometry import Polyline, straight_line_plan
@@ -21,8 +22,7 @@ class DistanceOracle:
         optimal = np.asarray(optimal_path, dtype=float)
         if optimal.ndim != 2 or optimal.shape[0] < 2 or not np.all(np.isfinite(optimal)):
             raise ConfigError("optimal_path", "must be a finite (K >= 2, D) array of points")
-        if not np.isfinite(step) or step <= 0:
-            raise ConfigError("step", f"must be a finite number > 0, got {step!r}")
+        real("step", step, 0.0, lo_open=True)
         self._optimal = optimal
         self._polyline = Polyline(optimal)
         self._step = float(step)

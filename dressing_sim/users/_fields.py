@@ -3,25 +3,16 @@
 from __future__ import annotations
 
 import math
-import numbers
 from collections.abc import Iterator
 from contextlib import contextmanager
 
+from dressing_sim._checks import real
 from dressing_sim.errors import ConfigError, InvalidName
-
-
-def is_real(value: object) -> bool:
-    """A real number that is not a bool (TOML and Python both have bools that are ints)."""
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 def number(field: str, value: object, unit: str = "") -> float:
     """``value`` as a finite float, or ConfigError naming ``field``."""
-    if not (is_real(value) and math.isfinite(float(value))):  # type: ignore[arg-type]
-        raise ConfigError(
-            field, f"must be a finite number{' in ' + unit if unit else ''}; got {value!r}"
-        )
-    return float(value)  # type: ignore[arg-type]
+    return real(field, value, unit=unit)
 
 
 def numbers_list(field: str, value: object, unit: str = "") -> tuple[float, ...]:

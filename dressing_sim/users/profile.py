@@ -25,12 +25,12 @@ from typing import Any
 
 import numpy as np
 
+from dressing_sim._checks import is_real
 from dressing_sim.errors import ConfigError, InvalidName
 from dressing_sim.scene.human import ARM_JOINTS, SIDES, HumanBody
 from dressing_sim.users._fields import (
     deg,
     fmt_deg,
-    is_real,
     number,
     numbers_list,
     pair,

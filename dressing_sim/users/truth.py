@@ -24,6 +24,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from dressing_sim._checks import integer
 from dressing_sim.errors import ConfigError, InvalidName
 from dressing_sim.scene.human import (
     ARM_JOINTS,
@@ -147,8 +148,7 @@ def ground_truth_path(
     offset = np.asarray(grip_offset, dtype=np.float64)
     if offset.shape != (3,) or not np.all(np.isfinite(offset)):
         raise ConfigError("grip_offset", f"must be 3 finite numbers (m); got {grip_offset!r}")
-    if isinstance(n_points, bool) or not isinstance(n_points, int | np.integer) or n_points < 2:
-        raise ConfigError("n_points", f"must be an integer >= 2; got {n_points!r}")
+    integer("n_points", n_points, 2)
     if kinematics is None:
         kinematics = ArmKinematics(profile)
     elif kinematics.profile != profile:

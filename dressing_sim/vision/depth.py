@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from dressing_sim._checks import integer, real
 from dressing_sim.errors import ConfigError, ModelError
 
 FloatArray = NDArray[np.float64]
@@ -46,13 +47,9 @@ class CameraConfig:
     """Intersect visible 2D flexes (the jacket) too; costs ~1-3 ms for the coarse jacket."""
 
     def __post_init__(self) -> None:
-        for name, lo, hi in (("width", 8, 2048), ("height", 8, 2048)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-                raise ConfigError(name, f"must be an integer in [{lo}, {hi}] pixels, got {value!r}")
-        md = self.max_depth
-        if not (isinstance(md, int | float) and math.isfinite(md) and 0.1 <= md <= 50.0):
-            raise ConfigError("max_depth", f"must be in [0.1, 50] m, got {md!r}")
+        integer("width", self.width, 8, 2048, "pixels")
+        integer("height", self.height, 8, 2048, "pixels")
+        real("max_depth", self.max_depth, 0.1, 50.0, "m")
         if not isinstance(self.flex, bool):
             raise ConfigError("flex", f"must be a bool, got {self.flex!r}")
 

@@ -38,6 +38,7 @@ import sklearn
 from numpy.typing import NDArray
 from sklearn.ensemble import RandomForestClassifier
 
+from dressing_sim._checks import integer, real
 from dressing_sim.errors import ConfigError, ModelError
 from dressing_sim.scene.compose import DressingScene, SceneOptions, build_scene
 from dressing_sim.scene.human import LANDMARKS, SIDES, HumanBody, arm_pose_to_qpos, set_arm_pose
@@ -97,12 +98,8 @@ class ForestConfig:
             ("n_bodies", 1, 1000),
             ("poses_per_body", 1, 1000),
         ):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-                raise ConfigError(name, f"must be an integer in [{lo}, {hi}], got {value!r}")
-        mo = self.max_offset
-        if not (isinstance(mo, int | float) and math.isfinite(mo) and 0.01 <= mo <= 2.0):
-            raise ConfigError("max_offset", f"must be in [0.01, 2] m, got {mo!r}")
+            integer(name, getattr(self, name), lo, hi)
+        real("max_offset", self.max_offset, 0.01, 2.0, "m")
         if not isinstance(self.occluders, bool):
             raise ConfigError("occluders", f"must be a bool, got {self.occluders!r}")
 

@@ -1,0 +1,78 @@
+"""Checks of numeric configuration fields, with one message shape for all of them.
+
+Every check raises :class:`~dressing_sim.errors.ConfigError` naming the field, the valid range
+with its unit, and the value given: ``must be a finite number in [0, 0.2] m; got 0.5``.
+Bools are rejected where a number is expected (``True`` is an ``int`` in Python and in TOML
+files), and NumPy scalars are accepted like Python numbers.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+from dressing_sim.errors import ConfigError
+
+
+def is_real(value: object) -> bool:
+    """A real number that is not a bool (NumPy floats and ints count)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def is_int(value: object) -> bool:
+    """An integer that is not a bool (NumPy ints count)."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+
+def _bounds(lo: float, hi: float, lo_open: bool, hi_open: bool, unit: str) -> str:
+    if math.isinf(lo) and math.isinf(hi):
+        text = ""
+    elif math.isinf(hi):
+        text = f" {'>' if lo_open else '>='} {lo:g}"
+    elif math.isinf(lo):
+        text = f" {'<' if hi_open else '<='} {hi:g}"
+    else:
+        text = f" in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+    if not unit:
+        return text
+    return f"{text} {unit}" if text else f" ({unit})"
+
+
+def real(
+    field: str,
+    value: object,
+    lo: float = -math.inf,
+    hi: float = math.inf,
+    unit: str = "",
+    *,
+    lo_open: bool = False,
+    hi_open: bool = False,
+) -> float:
+    """``value`` as a float if it is a finite number within the bounds, else ConfigError."""
+    number = (
+        float(value)
+        if isinstance(value, numbers.Real) and not isinstance(value, bool)
+        else math.nan
+    )
+    ok = math.isfinite(number)
+    ok = ok and (number > lo if lo_open else number >= lo)
+    ok = ok and (number < hi if hi_open else number <= hi)
+    if not ok:
+        bounds = _bounds(lo, hi, lo_open, hi_open, unit)
+        raise ConfigError(field, f"must be a finite number{bounds}; got {value!r}")
+    return number
+
+
+def integer(
+    field: str, value: object, lo: int, hi: int | None = None, unit: str = "", note: str = ""
+) -> int:
+    """``value`` as an int if it is an integer in ``[lo, hi]`` (no upper bound: ``hi=None``).
+
+    ``note`` follows the range in the message, e.g. ``"(0: one per core)"``.
+    """
+    top = math.inf if hi is None else hi
+    if not (isinstance(value, numbers.Integral) and is_int(value) and lo <= int(value) <= top):
+        bounds = _bounds(lo, top, False, False, unit)
+        extra = f" {note}" if note else ""
+        raise ConfigError(field, f"must be an integer{bounds}{extra}; got {value!r}")
+    return int(value)
