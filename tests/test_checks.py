@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -113,3 +114,19 @@ def test_every_numeric_config_field_rejects_text_bools_and_nan_by_name(cls: type
             with pytest.raises(ConfigError) as err:
                 cls(**{name: bad})
             assert err.value.field.split(".")[-1] == name, (cls.__name__, name, bad)
+
+
+def test_a_config_given_numpy_scalars_is_saved_as_plain_numbers(tmp_path: Path) -> None:
+    import json
+
+    from dressing_sim.io import append_jsonl, write_json_atomic
+
+    config = TrialConfig(learning_rate=np.float32(0.05), t_max=np.int64(3))
+    write_json_atomic(tmp_path / "config.json", config.to_dict())
+    append_jsonl(tmp_path / "trials.jsonl", {"t_max": config.t_max})
+    saved = json.loads((tmp_path / "config.json").read_text())
+    assert saved["learning_rate"] == float(np.float32(0.05)) and saved["t_max"] == 3
+    assert json.loads((tmp_path / "trials.jsonl").read_text()) == {"t_max": 3}
+    with pytest.raises(TypeError, match="not JSON serializable"):
+        write_json_atomic(tmp_path / "bad.json", {"x": object()})
+    assert not (tmp_path / "bad.json").exists()
