@@ -376,6 +376,13 @@ class TrialArgs:
     """Resistance test: both (|F| > threshold, the paper's) or rising (F > threshold)."""
     sensor_noise: float = 0.3
     """Per-axis wrist sensor noise (N); 0 turns it off."""
+    warn: float = 15.0
+    """Safety warn tier (N): a windowed wrist force above it is recorded as a snag."""
+    abort: float = 35.0
+    """Safety abort tier (N): a windowed wrist force or a force on the person above it stops
+    the motion; below 65 (the lowest ISO limit)."""
+    approach: float = 0.10
+    """How far beyond the hand the armhole starts its approach (m); 0.02-0.3."""
     w0_offset: float = 0.0
     """Move W0's elbow and shoulder this far below the perceived arm (m): a controlled
     perception error; 0-0.2."""
@@ -387,6 +394,7 @@ class TrialArgs:
 
         from dressing_sim.dressing.trial import TrialConfig
         from dressing_sim.sensing.force import ForceConfig
+        from dressing_sim.sensing.safety import SafetyConfig
 
         real("threshold", self.threshold, 0.0, unit="N", lo_open=True)
         integer("window", self.window, 1, unit="samples")
@@ -401,6 +409,8 @@ class TrialArgs:
             perception=self.perception,
             sensor_noise=self.sensor_noise,
             force=ForceConfig(threshold=self.threshold, window=self.window, detect=self.detect),
+            safety=SafetyConfig(warn=self.warn, abort=self.abort),
+            approach=self.approach,
             w0_offset=self.w0_offset,
             beyond_jacket_reach=self.beyond_jacket_reach,
         )

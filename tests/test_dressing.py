@@ -103,6 +103,12 @@ def test_trial_config_errors(kwargs: dict[str, Any], field: str) -> None:
     assert err.value.field == field
 
 
+def test_the_cli_defaults_are_the_trial_defaults() -> None:
+    from dressing_sim.cli import TrialArgs
+
+    assert TrialArgs().config() == TrialConfig()
+
+
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
@@ -113,6 +119,9 @@ def test_trial_config_errors(kwargs: dict[str, Any], field: str) -> None:
         (["dress", "--window", "0"], "window"),
         (["dress", "--t-max", "0"], "t_max"),
         (["dress", "--w0-offset", "0.3"], "w0_offset"),
+        (["dress", "--abort", "70"], "abort: must be a finite number in (15, 65) N"),
+        (["dress", "--warn", "40"], "abort: must be a finite number in (40, 65) N"),
+        (["dress", "--approach", "0.5"], "approach"),
         (["dress", "--detect", "sideways"], "detect: unknown value 'sideways'"),
         (["dress", "--trials", "0"], "trials"),
         (["dress", "--rerun", "save", "x.txt"], "rerun"),
