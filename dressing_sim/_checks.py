@@ -19,11 +19,6 @@ def is_real(value: object) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
-def is_int(value: object) -> bool:
-    """An integer that is not a bool (NumPy ints count)."""
-    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
-
-
 def _bounds(lo: float, hi: float, lo_open: bool, hi_open: bool, unit: str) -> str:
     if math.isinf(lo) and math.isinf(hi):
         text = ""
@@ -49,10 +44,9 @@ def real(
     hi_open: bool = False,
 ) -> float:
     """``value`` as a float if it is a finite number within the bounds, else ConfigError."""
+    # isinstance rather than is_real(), so that the type checker narrows value.
     number = (
-        float(value)
-        if isinstance(value, numbers.Real) and not isinstance(value, bool)
-        else math.nan
+        math.nan if isinstance(value, bool) or not isinstance(value, numbers.Real) else float(value)
     )
     ok = math.isfinite(number)
     ok = ok and (number > lo if lo_open else number >= lo)
@@ -71,7 +65,11 @@ def integer(
     ``note`` follows the range in the message, e.g. ``"(0: one per core)"``.
     """
     top = math.inf if hi is None else hi
-    if not (isinstance(value, numbers.Integral) and is_int(value) and lo <= int(value) <= top):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, numbers.Integral)
+        or not lo <= int(value) <= top
+    ):
         bounds = _bounds(lo, top, False, False, unit)
         extra = f" {note}" if note else ""
         raise ConfigError(field, f"must be an integer{bounds}{extra}; got {value!r}")
