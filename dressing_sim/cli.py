@@ -396,9 +396,7 @@ class TrialArgs:
         from dressing_sim.sensing.force import ForceConfig
         from dressing_sim.sensing.safety import SafetyConfig
 
-        real("threshold", self.threshold, 0.0, unit="N", lo_open=True)
-        integer("window", self.window, 1, unit="samples")
-        integer("t_max", self.t_max, 1)
+        # ForceConfig and TrialConfig check every field, under the same names as the flags.
         return TrialConfig(
             optimiser=optimiser or self.optimiser,
             learning_rate=self.learning_rate,

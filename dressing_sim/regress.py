@@ -131,7 +131,7 @@ def baselines_in(baseline_dir: Path = BASELINE_DIR) -> tuple[Baseline, ...]:
             if path.stem not in builtin:
                 b = Baseline.from_doc(load_baseline(path), path)
                 try:
-                    b.name  # noqa: B018 (resolves the rule)
+                    name = b.name  # resolves the rule
                 except ConfigError as err:
                     # A rule file is found from the working directory, like any FILE.py:CLASS.
                     raise DatasetError(
@@ -139,8 +139,8 @@ def baselines_in(baseline_dir: Path = BASELINE_DIR) -> tuple[Baseline, ...]:
                         f"is taken relative to the working directory ({Path.cwd()}), so run "
                         "regress from the folder the baseline was added in"
                     ) from None
-                if b.name != path.stem:
-                    raise _bad(path, f"its definition is baseline {b.name!r}, not {path.stem!r}")
+                if name != path.stem:
+                    raise _bad(path, f"its definition is baseline {name!r}, not {path.stem!r}")
                 added.append(b)
     return BASELINES + tuple(added)
 
