@@ -391,7 +391,6 @@ class TrialArgs:
     side across the back); to study that failure."""
 
     def config(self, optimiser: str | None = None) -> Any:
-
         from dressing_sim.dressing.trial import TrialConfig
         from dressing_sim.sensing.force import ForceConfig
         from dressing_sim.sensing.safety import SafetyConfig
