@@ -514,7 +514,7 @@ class Experiment:
     """The paper's Table II: the six built-in users x trials; or all five rules on them."""
 
     users: tuple[str, ...] = ("user1", "user2", "user3", "user4", "user5", "user6")
-    """Users to dress."""
+    """Users to dress: built-in (user1 ... user6) or random<SEED>."""
     trials: int = 5
     """Trials per user (and rule)."""
     compare_optimisers: bool = False

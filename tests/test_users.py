@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from dressing_sim.errors import ConfigError, InvalidName
-from dressing_sim.scene.compose import build_scene
+from dressing_sim.scene.compose import build_scene, shoulder_positions
 from dressing_sim.scene.human import ARM_JOINTS, SIDES, arm_pose_to_qpos, set_arm_pose
 
 if sys.version_info >= (3, 11):
@@ -177,8 +177,26 @@ def test_random_users_deterministic_valid_and_different() -> None:
 
 
 def test_random_users_build_into_the_scene() -> None:
+    # Each random body composes with the robot and the jacket as the profile says: its
+    # shoulders where the ground truth puts them, the grippers on the jacket's shoulder
+    # points, and no robot-person contact in the holding pose.
     for seed in (0, 1, 2):
-        build_scene(random_user(seed).body)
+        scene = build_scene(random_user(seed).body)
+        scene.reset()
+        m, d, h = scene.model, scene.data, scene.handles
+        expected = shoulder_positions(scene.body)
+        for side in SIDES:
+            site = h.human.site_id(m, side, "shoulder")
+            np.testing.assert_allclose(d.site_xpos[site], expected[side], atol=1e-9)
+        for side, target in zip(SIDES, h.jacket.shoulder_positions, strict=True):
+            np.testing.assert_allclose(
+                d.site_xpos[m.site(h.endpoint_site[side]).id], target, atol=1e-3
+            )
+        owners = {
+            (m.body(m.geom_bodyid[c.geom1]).name[:6], m.body(m.geom_bodyid[c.geom2]).name[:6])
+            for c in d.contact[: d.ncon]
+        }
+        assert not owners & {("robot/", "human/"), ("human/", "robot/")}, seed
 
 
 @pytest.mark.parametrize("seed", [-1, 1.5, True, "3"])
