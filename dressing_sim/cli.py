@@ -442,7 +442,7 @@ def _run_and_summarise(
         if sink is not None:
             sink.close()
     print(write_summary(records, out, title), end="")
-    print(f"wrote {out}/trials.jsonl, table2.md, summary.json, energy_curves.png")
+    print(f"wrote {out}/trials.jsonl, table2.md, summary.json, energy_curves.png, paths.png")
     return records
 
 
@@ -475,7 +475,8 @@ class Dress:
     jobs: int = 1
     """Worker processes (0: one per core)."""
     out: Path = Path("results/dress")
-    """Output folder: trials.jsonl, table2.md, summary.json, config.json, energy_curves.png."""
+    """Output folder: trials.jsonl, table2.md, summary.json, config.json, energy_curves.png,
+    paths.png."""
     resume: bool = False
     """Keep the trials already in OUT/trials.jsonl and run only the missing ones."""
     rerun: tuple[str, ...] = ("off",)

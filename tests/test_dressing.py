@@ -296,3 +296,21 @@ def test_sustained_person_force_is_the_largest_windowed_mean() -> None:
     assert peaks.person_sustained == {"hand": 3.0}  # the window starts again after a reset
     with pytest.raises(ConfigError, match="window"):
         Peaks(window=0)
+
+
+def test_the_summary_writes_the_table_and_both_figures(
+    records: list[dict[str, Any]], tmp_path: Path
+) -> None:
+    from dressing_sim.dressing.experiment import write_summary
+
+    table = write_summary(records, tmp_path, "Table II")
+    assert (tmp_path / "table2.md").read_text().endswith(table)
+    assert json.loads((tmp_path / "summary.json").read_text())
+    for name in ("energy_curves.png", "paths.png"):
+        assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "energy_curves.png",
+        "paths.png",
+        "summary.json",
+        "table2.md",
+    ]

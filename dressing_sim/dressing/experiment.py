@@ -259,7 +259,10 @@ def write_summary(records: Sequence[dict[str, Any]], out: Path, title: str) -> s
     )
     write_json_atomic(out / "summary.json", summary)
     if records:
+        from dressing_sim.dressing.figures import plot_path_iterations
+
         plot_energy_curves(records, out / "energy_curves.png")
+        plot_path_iterations(records, out / "paths.png")
     return table
 
 
