@@ -4,7 +4,8 @@ Paths are drawn in the arm's own frame, so trials of different users read alike:
 the horizontal distance from the hand's waypoint towards the shoulder's, ``across`` the
 horizontal distance to its left, and ``height`` the vertical distance from the hand's
 waypoint. The side view (along, height) shows what the force can see: a path below the arm
-meets resistance, one above it does not (see the calibration curve).
+meets resistance, one above it does not (see the calibration curve). In each panel W0 is
+dotted and the colours run from W1 (dark) to the arm's final path (yellow).
 """
 
 from __future__ import annotations
@@ -89,48 +90,7 @@ def plot_path_iterations(records: Sequence[dict[str, Any]], path: Path) -> list[
             if arm is None or not arm.get("truth"):
                 side_ax.text(0.5, 0.5, "no arm record", ha="center", transform=side_ax.transAxes)
                 continue
-            truth = np.asarray(arm["truth"], dtype=float)
-            layers: list[tuple[np.ndarray, dict[str, Any]]] = [
-                (
-                    to_arm_frame(truth, truth),
-                    {"color": "tab:green", "lw": 2.5, "alpha": 0.6, "label": "truth"},
-                )
-            ]
-            paths = arm.get("paths", [])
-            for k, p in enumerate(paths):
-                style: dict[str, Any] = (
-                    {"color": "tab:blue", "ls": ":", "label": "W0"}
-                    if k == 0
-                    else {"color": cmap(k / max(len(paths) - 1, 1)), "label": f"W{k}"}
-                )
-                layers.append(
-                    (to_arm_frame(np.asarray(p), truth), {"marker": "o", "ms": 3, "lw": 1, **style})
-                )
-            dets = [d["point"] for d in arm.get("detections", [])]
-            if dets:
-                layers.append(
-                    (
-                        to_arm_frame(np.asarray(dets), truth),
-                        {
-                            "ls": "none",
-                            "marker": "x",
-                            "ms": 5,
-                            "color": "tab:red",
-                            "label": "resistance",
-                        },
-                    )
-                )
-            every = np.vstack([q for q, _ in layers])
-            for ax, col in ((side_ax, 2), (top_ax, 1)):
-                for q, style in layers:
-                    ax.plot(q[:, 0], q[:, col], **style)
-                ax.set_xlim(*_padded(every[:, 0]))
-            # The side view is to scale; the top view spans at least +-0.1 m across, so a
-            # centimetre's drift does not look like a swerve.
-            side_ax.set_ylim(*_padded(every[:, 2]))
-            side_ax.set_aspect("equal", adjustable="box")
-            lo, hi = _padded(every[:, 1])
-            top_ax.set_ylim(min(lo, -0.1), max(hi, 0.1))
+            _draw_arm(side_ax, top_ax, arm, cmap)
             energies = ", ".join(f"{e:.1f}" for e in arm.get("energies", []))
             side_ax.text(
                 0.02,
@@ -147,6 +107,40 @@ def plot_path_iterations(records: Sequence[dict[str, Any]], path: Path) -> list[
     plt.close(fig)
     os.replace(tmp, path)
     return sides
+
+
+def _layers(arm: dict[str, Any], cmap: Any) -> list[tuple[np.ndarray, dict[str, Any]]]:
+    """What one arm's panels show, in the arm's frame: truth, each W^t, the resistances."""
+    truth = np.asarray(arm["truth"], dtype=float)
+    truth_style = {"color": "tab:green", "lw": 2.5, "alpha": 0.6, "label": "truth"}
+    layers = [(to_arm_frame(truth, truth), truth_style)]
+    paths = arm.get("paths", [])
+    for k, p in enumerate(paths):
+        colour = (
+            {"color": "tab:blue", "ls": ":"} if k == 0 else {"color": cmap(k / (len(paths) - 1))}
+        )
+        style = {"marker": "o", "ms": 3, "lw": 1, "label": f"W{k}", **colour}
+        layers.append((to_arm_frame(np.asarray(p), truth), style))
+    dets = [d["point"] for d in arm.get("detections", [])]
+    if dets:
+        style = {"ls": "none", "marker": "x", "ms": 5, "color": "tab:red", "label": "resistance"}
+        layers.append((to_arm_frame(np.asarray(dets), truth), style))
+    return layers
+
+
+def _draw_arm(side_ax: Any, top_ax: Any, arm: dict[str, Any], cmap: Any) -> None:
+    layers = _layers(arm, cmap)
+    every = np.vstack([q for q, _ in layers])
+    for ax, col in ((side_ax, 2), (top_ax, 1)):
+        for q, style in layers:
+            ax.plot(q[:, 0], q[:, col], **style)
+        ax.set_xlim(*_padded(every[:, 0]))
+    # The side view is to scale; the top view spans at least +-0.1 m across, so a
+    # centimetre's drift does not look like a swerve.
+    side_ax.set_ylim(*_padded(every[:, 2]))
+    side_ax.set_aspect("equal", adjustable="box")
+    lo, hi = _padded(every[:, 1])
+    top_ax.set_ylim(min(lo, -0.1), max(hi, 0.1))
 
 
 def _padded(values: np.ndarray, pad: float = 0.05) -> tuple[float, float]:
