@@ -314,3 +314,21 @@ def test_the_summary_writes_the_table_and_both_figures(
         "summary.json",
         "table2.md",
     ]
+
+
+def test_the_error_columns_count_only_the_arms_the_optimiser_ran(
+    records: list[dict[str, Any]],
+) -> None:
+    rec = records[0]
+    right, left = rec["arms"]
+    assert right["optimised"] and right["iterations"] >= 1
+    assert left["termination"] == "unreachable" and not left["optimised"]
+    s = summarise([rec])["user1|adam"]
+    assert s["error_initial"] == (right["error_initial"]["sum"], 0.0)
+    assert s["error_final"] == (right["error_final"]["sum"], 0.0)
+    # Records written before the field counted every arm but a skipped one.
+    old = {**rec, "arms": [{k: v for k, v in a.items() if k != "optimised"} for a in rec["arms"]]}
+    both = [a["error_initial"]["sum"] for a in rec["arms"]]
+    assert summarise([old])["user1|adam"]["error_initial"][0] == pytest.approx(np.mean(both))
+    nothing = {**rec, "arms": [{**a, "optimised": False} for a in rec["arms"]]}
+    assert "| - -> - |" in table_ii(summarise([nothing]))

@@ -142,7 +142,7 @@ def summarise(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
         groups.setdefault(f"{r['user']}|{r['optimiser']}", []).append(r)
     out: dict[str, dict[str, Any]] = {}
     for key, rs in sorted(groups.items()):
-        arms = [a for r in rs for a in r["arms"] if a["termination"] != "skipped"]
+        arms = [a for r in rs for a in r["arms"] if _optimised(a)]
         out[key] = {
             "user": rs[0]["user"],
             "optimiser": rs[0]["optimiser"],
@@ -172,6 +172,15 @@ def summarise(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     return out
 
 
+def _optimised(arm: dict[str, Any]) -> bool:
+    """Did Algorithm 1 run on this arm? Records from before the field say so by termination."""
+    return bool(arm.get("optimised", arm["termination"] != "skipped"))
+
+
+def _fmt_error(ms: tuple[float, float]) -> str:
+    return "-" if math.isnan(ms[0]) else f"{ms[0]:.3f}"
+
+
 def _sustained(records: Sequence[dict[str, Any]]) -> float:
     """Largest force-window mean force on the person; NaN if the records predate it."""
     key = "peak_person_force_sustained"
@@ -195,7 +204,8 @@ def table_ii(summary: dict[str, dict[str, Any]]) -> str:
         "| user | optimiser | trials | iterations per arm | time (s) | energy (N) "
         "| paper iterations | paper time (s) | paper energy (N) | jacket on (right, left, both) "
         "| arms converged "
-        "| error W0 -> final (m) | peak force on person, one tick / force-window mean (N) "
+        "| error W0 -> final, arms optimised (m) "
+        "| peak force on person, one tick / force-window mean (N) "
         "| arm terminations |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
@@ -208,7 +218,7 @@ def table_ii(summary: dict[str, dict[str, Any]]) -> str:
             f"| {_fmt(s['time'], 1)} | {_fmt(s['energy'])} | {p[0]} | {p[1]} | {p[2]} "
             f"| {s['right_on']}, {s['left_on']}, {s['success']} of {s['trials']} "
             f"| {s['converged_arms']}/{s['arms']} "
-            f"| {s['error_initial'][0]:.3f} -> {s['error_final'][0]:.3f} "
+            f"| {_fmt_error(s['error_initial'])} -> {_fmt_error(s['error_final'])} "
             f"| {s['peak_person_force']:.1f} / {_fmt_force(s['peak_person_force_sustained'])} "
             f"| {terms} |"
         )

@@ -214,6 +214,9 @@ class ArmRecord:
             "side": self.side,
             "termination": self.termination,
             "message": self.message,
+            # False for an arm not attempted (blocked, skipped) or stopped before Algorithm 1
+            # began: its "final" path is W0 and says nothing about the optimiser.
+            "optimised": res is not None,
             "iterations": res.iterations if res is not None else 0,
             "energies": list(res.energies) if res is not None else [],
             "detections": [det_to_dict(d) for d in res.detections] if res is not None else [],
