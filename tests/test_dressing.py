@@ -326,6 +326,7 @@ def test_the_error_columns_count_only_the_arms_the_optimiser_ran(
     s = summarise([rec])["user1|adam"]
     assert s["error_initial"] == (right["error_initial"]["sum"], 0.0)
     assert s["error_final"] == (right["error_final"]["sum"], 0.0)
+    assert s["error_final_mean"] == (right["error_final"]["mean"], 0.0)
     # Records written before the field counted every arm but a skipped one.
     old = {**rec, "arms": [{k: v for k, v in a.items() if k != "optimised"} for a in rec["arms"]]}
     both = [a["error_initial"]["sum"] for a in rec["arms"]]

@@ -165,6 +165,8 @@ def summarise(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             "arms": 2 * len(rs),
             "error_initial": _ms([a["error_initial"]["sum"] for a in arms]),
             "error_final": _ms([a["error_final"]["sum"] for a in arms]),
+            "error_initial_mean": _ms([a["error_initial"]["mean"] for a in arms]),
+            "error_final_mean": _ms([a["error_final"]["mean"] for a in arms]),
             "peak_person_force": max(r["peak_person_force"] for r in rs),
             "peak_person_force_sustained": _sustained(rs),
             "terminations": _counts(a["termination"] for r in rs for a in r["arms"]),
@@ -204,10 +206,10 @@ def table_ii(summary: dict[str, dict[str, Any]]) -> str:
         "| user | optimiser | trials | iterations per arm | time (s) | energy (N) "
         "| paper iterations | paper time (s) | paper energy (N) | jacket on (right, left, both) "
         "| arms converged "
-        "| error W0 -> final, arms optimised (m) "
+        "| error W0 -> final, arms optimised (m) | mean per waypoint (m) "
         "| peak force on person, one tick / force-window mean (N) "
         "| arm terminations |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in summary.values():
         paper = PAPER_TABLE_II.get(s["user"])
@@ -219,6 +221,7 @@ def table_ii(summary: dict[str, dict[str, Any]]) -> str:
             f"| {s['right_on']}, {s['left_on']}, {s['success']} of {s['trials']} "
             f"| {s['converged_arms']}/{s['arms']} "
             f"| {_fmt_error(s['error_initial'])} -> {_fmt_error(s['error_final'])} "
+            f"| {_fmt_error(s['error_initial_mean'])} -> {_fmt_error(s['error_final_mean'])} "
             f"| {s['peak_person_force']:.1f} / {_fmt_force(s['peak_person_force_sustained'])} "
             f"| {terms} |"
         )
