@@ -333,3 +333,14 @@ def test_the_error_columns_count_only_the_arms_the_optimiser_ran(
     assert summarise([old])["user1|adam"]["error_initial"][0] == pytest.approx(np.mean(both))
     nothing = {**rec, "arms": [{**a, "optimised": False} for a in rec["arms"]]}
     assert "| - -> - |" in table_ii(summarise([nothing]))
+
+
+def test_the_summary_lists_users_in_natural_order(records: list[dict[str, Any]]) -> None:
+    users = ["random10", "random2", "user1", "random1"]
+    renamed = [{**records[0], "user": u} for u in users]
+    assert [s["user"] for s in summarise(renamed).values()] == [
+        "random1",
+        "random2",
+        "random10",
+        "user1",
+    ]

@@ -12,6 +12,7 @@ import json
 import math
 import multiprocessing
 import os
+import re
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -141,7 +142,7 @@ def summarise(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     for r in records:
         groups.setdefault(f"{r['user']}|{r['optimiser']}", []).append(r)
     out: dict[str, dict[str, Any]] = {}
-    for key, rs in sorted(groups.items()):
+    for key, rs in sorted(groups.items(), key=lambda kv: _natural(kv[0])):
         arms = [a for r in rs for a in r["arms"] if _optimised(a)]
         out[key] = {
             "user": rs[0]["user"],
@@ -172,6 +173,11 @@ def summarise(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             "terminations": _counts(a["termination"] for r in rs for a in r["arms"]),
         }
     return out
+
+
+def _natural(text: str) -> list[str | int]:
+    """Sort key that puts random2 before random10."""
+    return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", text)]
 
 
 def _optimised(arm: dict[str, Any]) -> bool:
