@@ -1,4 +1,4 @@
-"""What produced a result: package versions and the command line."""
+"""What produced a result: package versions, the machine and the command line."""
 
 from __future__ import annotations
 
@@ -20,5 +20,41 @@ def versions() -> dict[str, str]:
     return out
 
 
+#: Instruction-set extensions that change which floating-point code paths run (FMA, AVX
+#: widths) in MuJoCo, glibc's libm and OpenBLAS.
+SIMD_FLAGS = ("sse4_2", "avx", "avx2", "fma", "avx512f")
+
+
+def machine() -> dict[str, Any]:
+    """The processor and the code paths it selects: results of a contact-rich simulation can
+    differ between machines by more than between runs on one machine."""
+    cpu, flags = platform.processor() or platform.machine(), set[str]()
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                key, _, value = line.partition(":")
+                if key.strip() == "model name":
+                    cpu = value.strip()
+                elif key.strip() == "flags":
+                    flags = set(value.split())
+                    break
+    except OSError:
+        pass
+    out: dict[str, Any] = {"cpu": cpu, "simd": [f for f in SIMD_FLAGS if f in flags]}
+    try:
+        from threadpoolctl import threadpool_info
+
+        out["blas"] = sorted(
+            {f"{i['internal_api']} {i.get('architecture', '?')}" for i in threadpool_info()}
+        )
+    except ImportError:
+        pass
+    return out
+
+
 def provenance() -> dict[str, Any]:
-    return {"versions": versions(), "command": " ".join(["dressing-sim", *sys.argv[1:]])}
+    return {
+        "versions": versions(),
+        "machine": machine(),
+        "command": " ".join(["dressing-sim", *sys.argv[1:]]),
+    }

@@ -27,7 +27,7 @@ from dressing_sim.dressing.trial import TrialConfig, run_trial
 from dressing_sim.errors import ConfigError, DatasetError
 from dressing_sim.io import ensure_dir, write_json_atomic
 from dressing_sim.optim.rules import resolve_rule
-from dressing_sim.provenance import versions
+from dressing_sim.provenance import machine, versions
 from dressing_sim.users import builtin_user
 
 FORMAT = "dressing_sim.baseline/1"
@@ -299,6 +299,7 @@ def build_baseline(
         "seed": b.seed,
         "config": config.to_dict(),
         "versions": versions(),
+        "machine": machine(),
         "command": COMMAND,
         "method": {
             "spread_runs": list(runs),
@@ -550,15 +551,29 @@ def format_rows(rows: Sequence[Row], *, only_failures: bool = False) -> str:
 
 
 def version_notes(docs: dict[str, dict[str, Any]]) -> list[str]:
-    """One note per baseline made with other package versions (a hint, never a failure)."""
-    now = versions()
+    """One note per baseline made with other package versions or on another kind of machine
+    (a hint, never a failure)."""
+    now, here = versions(), machine()
     notes = []
     for name, doc in docs.items():
         was = doc.get("versions") or {}
         changed = [f"{k} {was[k]} -> {now[k]}" for k in sorted(was) if was[k] != now.get(k, was[k])]
         if changed:
             notes.append(f"note: {name} was made with other versions: {', '.join(changed)}")
+        there = doc.get("machine")
+        if there is None:
+            notes.append(f"note: {name} does not say which machine made it")
+        elif there != here:
+            notes.append(
+                f"note: {name} was made on another machine ({_machine_text(there)}; this one: "
+                f"{_machine_text(here)}); its bands cover a run's last digits, not a change of "
+                "machine (experiments/baselines/README.md)"
+            )
     return notes
+
+
+def _machine_text(m: dict[str, Any]) -> str:
+    return f"{m.get('cpu', '?')}, {' '.join(m.get('simd', []))}, {', '.join(m.get('blas', []))}"
 
 
 def report_text(rows: Sequence[Row], notes: Sequence[str] = ()) -> str:

@@ -34,7 +34,9 @@ def test_zero_offset_path_stays_under_the_threshold(down: list[dict[str, Any]]) 
 def test_force_grows_with_the_offset_below_the_arm(down: list[dict[str, Any]]) -> None:
     peaks = [row["peak_windowed"] for row in down]
     assert peaks == sorted(peaks) and peaks[-1] > 2 * CONFIG.force.threshold
-    assert all(row["first_detection"] is not None for row in down[1:])
+    # 6 cm below is detected; 3 cm is at the edge of the armhole's slack: 10.9 N on one
+    # machine, 3.9 N on another (README: Calibration), so it is not asserted.
+    assert down[-1]["first_detection"] is not None
 
 
 @pytest.mark.xfail(
@@ -43,5 +45,6 @@ def test_force_grows_with_the_offset_below_the_arm(down: list[dict[str, Any]]) -
     "update moves the path further down (README: What the physics does)",
 )
 def test_first_update_below_the_arm_points_back_to_the_path(down: list[dict[str, Any]]) -> None:
-    for row in down[1:]:
-        assert row["first_detection"]["corrective"] > 0.0
+    detected = [row["first_detection"] for row in down[1:] if row["first_detection"]]
+    assert detected
+    assert all(d["corrective"] > 0.0 for d in detected)

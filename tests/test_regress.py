@@ -14,6 +14,7 @@ import pytest
 from dressing_sim import regress
 from dressing_sim.dressing.trial import TrialConfig
 from dressing_sim.errors import DatasetError
+from dressing_sim.provenance import machine
 from dressing_sim.scene import compose
 from dressing_sim.scene.jacket import JacketOptions
 
@@ -75,6 +76,21 @@ def test_tolerance_is_k_times_nudge_spread_with_floors() -> None:
     assert right["tolerance"]["error_final"] == regress.SCALARS["error_final"][1]
     assert right["tolerance"]["iterations"] == 0
     assert doc["command"] == regress.COMMAND and "mujoco" in doc["versions"]
+    assert doc["machine"] == machine()
+
+
+def test_notes_name_other_versions_and_another_machine() -> None:
+    doc = _doc()
+    assert regress.version_notes({"a": doc}) == []
+    other = {**doc, "versions": {**doc["versions"], "mujoco": "3.0.0"}}
+    (note,) = regress.version_notes({"a": other})
+    assert note.startswith("note: a was made with other versions: mujoco 3.0.0 -> ")
+    elsewhere = {**doc, "machine": {"cpu": "Other CPU", "simd": ["avx512f"], "blas": []}}
+    (note,) = regress.version_notes({"a": elsewhere})
+    assert "a was made on another machine (Other CPU, avx512f, ;" in note
+    assert "not a change of machine" in note
+    unknown = {k: v for k, v in doc.items() if k != "machine"}
+    assert regress.version_notes({"a": unknown}) == ["note: a does not say which machine made it"]
 
 
 def test_identical_passes() -> None:
