@@ -210,6 +210,7 @@ def test_committed_baselines_are_well_formed() -> None:
         stale = [r.quantity for r in rows if r.quantity.startswith("config.")]
         assert not stale, f"{b.name}: config changed ({stale}); run `{regress.COMMAND}`"
         assert {"python", "mujoco", "numpy"} <= set(doc["versions"])
+        assert {"cpu", "simd"} <= set(doc["machine"])
         assert doc["command"] == regress.COMMAND
 
 
