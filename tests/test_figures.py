@@ -62,9 +62,13 @@ def test_one_row_per_user_and_rule_from_its_first_trial() -> None:
         _record("user1", "sgd", 0),
         _record("user2", "adam", 0),
         _record("user1", "adam", 4),
+        _record("random10", "adam", 0),
+        _record("random2", "adam", 0),
     ]
     rows = _first_trials(records)
     assert [(r["user"], r["optimiser"], r["trial"]) for r in rows] == [
+        ("random2", "adam", 0),
+        ("random10", "adam", 0),
         ("user1", "adam", 4),
         ("user1", "sgd", 0),
         ("user2", "adam", 0),

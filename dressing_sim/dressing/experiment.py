@@ -12,7 +12,6 @@ import json
 import math
 import multiprocessing
 import os
-import re
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -23,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from dressing_sim._checks import integer
+from dressing_sim.dressing.figures import natural_key, plot_path_iterations
 from dressing_sim.dressing.trial import TrialConfig, run_trial
 from dressing_sim.errors import ConfigError, DatasetError
 from dressing_sim.io import append_jsonl, ensure_dir, write_json_atomic, write_text_atomic
@@ -142,7 +142,7 @@ def summarise(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     for r in records:
         groups.setdefault(f"{r['user']}|{r['optimiser']}", []).append(r)
     out: dict[str, dict[str, Any]] = {}
-    for key, rs in sorted(groups.items(), key=lambda kv: _natural(kv[0])):
+    for key, rs in sorted(groups.items(), key=lambda kv: natural_key(kv[0])):
         arms = [a for r in rs for a in r["arms"] if _optimised(a)]
         out[key] = {
             "user": rs[0]["user"],
@@ -173,11 +173,6 @@ def summarise(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             "terminations": _counts(a["termination"] for r in rs for a in r["arms"]),
         }
     return out
-
-
-def _natural(text: str) -> list[str | int]:
-    """Sort key that puts random2 before random10."""
-    return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", text)]
 
 
 def _optimised(arm: dict[str, Any]) -> bool:
@@ -278,8 +273,6 @@ def write_summary(records: Sequence[dict[str, Any]], out: Path, title: str) -> s
     )
     write_json_atomic(out / "summary.json", summary)
     if records:
-        from dressing_sim.dressing.figures import plot_path_iterations
-
         plot_energy_curves(records, out / "energy_curves.png")
         plot_path_iterations(records, out / "paths.png")
     return table

@@ -11,6 +11,7 @@ dotted and the colours run from W1 (dark) to the arm's final path (yellow).
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -38,6 +39,11 @@ def to_arm_frame(points: np.ndarray, truth: np.ndarray) -> np.ndarray:
     return (np.asarray(points, dtype=float).reshape(-1, 3) - origin) @ rows.T
 
 
+def natural_key(text: str) -> list[str | int]:
+    """Sort key that puts random2 before random10."""
+    return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", text)]
+
+
 def _first_trials(records: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """The lowest-numbered trial of each (user, optimiser), in user then optimiser order."""
     first: dict[tuple[str, str], dict[str, Any]] = {}
@@ -45,7 +51,7 @@ def _first_trials(records: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
         key = (r["user"], r["optimiser"])
         if key not in first or r["trial"] < first[key]["trial"]:
             first[key] = r
-    return [first[k] for k in sorted(first)]
+    return [first[k] for k in sorted(first, key=lambda k: (natural_key(k[0]), k[1]))]
 
 
 def _moved(arm: dict[str, Any] | None) -> bool:
@@ -147,4 +153,4 @@ def _padded(values: np.ndarray, pad: float = 0.05) -> tuple[float, float]:
     return float(values.min()) - pad, float(values.max()) + pad
 
 
-__all__ = ["arm_frame", "plot_path_iterations", "to_arm_frame"]
+__all__ = ["arm_frame", "natural_key", "plot_path_iterations", "to_arm_frame"]
