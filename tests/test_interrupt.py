@@ -34,7 +34,14 @@ def _cli(out: Path, *extra: str) -> list[str]:
 def test_interrupt_then_resume(tmp_path: Path) -> None:
     out = tmp_path / "exp"
     trials = out / "trials.jsonl"
-    proc = subprocess.Popen(_cli(out), stderr=subprocess.PIPE, text=True)
+    # A shell without job control starts background jobs with SIGINT ignored, and Python then
+    # installs no KeyboardInterrupt handler: give the child the default disposition back.
+    proc = subprocess.Popen(
+        _cli(out),
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline and proc.poll() is None:
         if trials.exists() and trials.read_text(encoding="utf-8").count("\n") >= 1:
