@@ -47,6 +47,24 @@ def write_text_atomic(path: Path, text: str) -> None:
         raise
 
 
+def save_figure(fig: Any, path: Path, *, dpi: int) -> None:
+    """Save a matplotlib figure as PNG beside ``path``, rename it into place, close it."""
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent or Path("."), prefix=f".{path.name}.", suffix=".png")
+    os.close(fd)
+    try:
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp creates 0600; plots are for sharing
+        fig.savefig(tmp, format="png", dpi=dpi)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    finally:
+        plt.close(fig)
+
+
 def _plain(value: object) -> Any:
     """NumPy scalars (accepted by the config checks) as the Python numbers they hold."""
     if isinstance(value, np.generic):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -10,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from dressing_sim.errors import InvalidName
-from dressing_sim.io import ensure_dir, write_json_atomic
+from dressing_sim.io import ensure_dir, save_figure, write_json_atomic
 from dressing_sim.users import UserProfile
 
 #: Offset directions in the robot base (world) frame, for the right arm.
@@ -108,7 +107,4 @@ def _plot(curves: dict[str, list[dict[str, Any]]], config: Any, path: Path, user
     ax.set_title(f"{user}: force against offset", fontsize=9)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=100)
-    plt.close(fig)
-    os.replace(tmp, path)
+    save_figure(fig, path, dpi=100)

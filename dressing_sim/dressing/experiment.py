@@ -25,7 +25,13 @@ from dressing_sim._checks import integer
 from dressing_sim.dressing.figures import natural_key, plot_path_iterations
 from dressing_sim.dressing.trial import TrialConfig, run_trial
 from dressing_sim.errors import ConfigError, DatasetError
-from dressing_sim.io import append_jsonl, ensure_dir, write_json_atomic, write_text_atomic
+from dressing_sim.io import (
+    append_jsonl,
+    ensure_dir,
+    save_figure,
+    write_json_atomic,
+    write_text_atomic,
+)
 from dressing_sim.provenance import provenance
 from dressing_sim.record.sink import Sink
 from dressing_sim.users import UserProfile
@@ -257,10 +263,7 @@ def plot_energy_curves(records: Sequence[dict[str, Any]], path: Path) -> None:
             ax.set_xlabel("iteration")
             ax.set_ylabel("energy (N)")
     fig.tight_layout()
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=90)
-    plt.close(fig)
-    os.replace(tmp, path)
+    save_figure(fig, path, dpi=90)
 
 
 def write_summary(records: Sequence[dict[str, Any]], out: Path, title: str) -> str:

@@ -10,13 +10,14 @@ dotted and the colours run from W1 (dark) to the arm's final path (yellow).
 
 from __future__ import annotations
 
-import os
 import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from dressing_sim.io import save_figure
 
 _UP = np.array([0.0, 0.0, 1.0])
 
@@ -108,10 +109,7 @@ def plot_path_iterations(records: Sequence[dict[str, Any]], path: Path) -> list[
             )
             if i == 0 and j == 0:
                 top_ax.legend(fontsize=6, loc="upper left", ncol=4)
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=80)
-    plt.close(fig)
-    os.replace(tmp, path)
+    save_figure(fig, path, dpi=80)
     return sides
 
 

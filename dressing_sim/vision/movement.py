@@ -22,7 +22,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,7 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from dressing_sim.errors import ConfigError, DatasetError
-from dressing_sim.io import write_json_atomic
+from dressing_sim.io import save_figure, write_json_atomic
 
 FloatArray = NDArray[np.float64]
 
@@ -278,15 +277,4 @@ def plot_movement_space(
     axes[0].legend(fontsize=8, loc="best")
     fig.suptitle(f"hand movement space: k={space.n_components} (BIC), {space.n_points} points")
     fig.tight_layout()
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
-    os.close(fd)
-    try:
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)  # mkstemp makes 0600; plots are for sharing
-        fig.savefig(tmp, format="png", dpi=100)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    save_figure(fig, Path(path), dpi=100)
