@@ -330,7 +330,8 @@ def test_standalone_xml_and_cli(tmp_path) -> None:
     assert model.nu == 2 * len(ARM_JOINTS)
     out = tmp_path / "human.xml"
     assert main(["--out", str(out), "--stature", "1.6", "--mass", "60"]) == 0
-    assert mujoco.MjModel.from_xml_path(str(out)).nsensor == 8
+    # Per arm: the whole arm and each segment; one per static geom: torso 3, head 2, legs 6.
+    assert mujoco.MjModel.from_xml_path(str(out)).nsensor == 2 * (1 + len(SEGMENTS)) + 11
     assert main(["--out", str(out), "--stature", "3"]) == 2
 
 
@@ -391,3 +392,68 @@ def test_from_stature_validates() -> None:
         HumanBody.from_stature(1.7, 70.0, arm_length=0.3)
     with pytest.raises(dataclasses.FrozenInstanceError):
         HumanBody.default().x = 1.0  # type: ignore[misc]
+
+
+def _rest_box_on(
+    body: HumanBody, point: np.ndarray
+) -> tuple[mujoco.MjModel, mujoco.MjData, set[str]]:
+    """A 0.2 kg box dropped 2 mm above ``point`` (person frame = world here), settled 2 s."""
+    spec, _ = human_scene_spec(body)
+    half = 0.01
+    box = spec.worldbody.add_body(name="box", pos=point + np.array([0.0, 0.0, half + 0.002]))
+    box.add_freejoint()
+    box.add_geom(
+        name="box",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[0.02, 0.02, half],
+        mass=0.2,
+        friction=[1.0, 0.005, 0.0001],
+    )
+    model = spec.compile()
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+    data = mujoco.MjData(model)
+    mujoco.mj_step(model, data, 1000)
+    assert warnings(data) == {}
+    box_id = model.geom("box").id
+    touched = {
+        model.geom(int(c.geom[1] if c.geom[0] == box_id else c.geom[0])).name
+        for c in data.contact[: data.ncon]
+        if box_id in (c.geom[0], c.geom[1])
+    }
+    return model, data, touched
+
+
+def _top_of(body: HumanBody, geom: str) -> np.ndarray:
+    """The highest point of a horizontal capsule's middle, or a point on the stool's seat
+    behind the back (the torso covers its front)."""
+    model, data, h = compile_scene(body)
+    g = model.geom(h.full(geom)).id
+    centre, size = data.geom_xpos[g], model.geom_size[g]
+    if geom == "stool":
+        return centre + np.array([-0.85 * size[0] + 0.02, 0.0, size[1]])
+    return centre + np.array([0.0, 0.0, size[0]])
+
+
+def test_static_part_sensors_read_the_weight_on_the_thigh_and_ignore_the_stool() -> None:
+    body = HumanBody.default()
+    _, h = human_scene_spec(body)
+    assert set(h.part_sensors) == {"torso", "head", "legs"}
+    # Every geom of the person's static parts has a sensor; the stool has none.
+    for part, sensors in h.part_sensors.items():
+        assert sensors == tuple(f"{g}_contact" for g in h.geoms[part])
+    weight = 0.2 * 9.81
+    # On the top of the right thigh, half-way to the knee.
+    model, data, touched = _rest_box_on(body, _top_of(body, "right_thigh"))
+    assert touched == {"human/right_thigh"}
+    np.testing.assert_allclose(
+        h.part_force(model, data, "legs"), [0, 0, -weight], atol=0.05 * weight
+    )
+    for part in ("torso", "head"):
+        np.testing.assert_allclose(h.part_force(model, data, part), 0.0, atol=1e-9)
+    # On the stool behind the back: furniture, not the person.
+    model, data, touched = _rest_box_on(body, _top_of(body, "stool"))
+    assert touched == {"human/stool"}
+    for part in h.part_sensors:
+        np.testing.assert_allclose(h.part_force(model, data, part), 0.0, atol=1e-9)
+    with pytest.raises(InvalidName, match="torso, head, legs"):
+        h.part_force(model, data, "stool")

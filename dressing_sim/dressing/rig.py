@@ -182,11 +182,18 @@ class DressingRig:
             for s in SIDES
             for seg in SEGMENTS
         }
+        self._part_contact = {
+            part: [int(m.sensor_adr[m.sensor(h.full(n)).id]) for n in names]
+            for part, names in h.part_sensors.items()
+        }
         self._back_x = scene.body.back_x
         body_names = [m.body(b).name for b in range(m.nbody)]
         self._geom_owner = np.array(
             [_owner(body_names[int(m.geom_bodyid[g])]) for g in range(m.ngeom)], dtype=object
         )
+        # The stool is on the person's base body but is not the person.
+        for name in h.geoms["stool"]:
+            self._geom_owner[m.geom(h.full(name)).id] = "other"
         self.targets = {s: self.ik.endpoint(s) for s in SIDES}
         self._anchor = {k: v.copy() for k, v in self.targets.items()}
         self.timing = Timing()
@@ -231,9 +238,13 @@ class DressingRig:
         return self.scene.data.site_xpos[self._endpoint[side]].copy()
 
     def person_forces(self) -> dict[str, float]:
-        """Magnitude of the contact force on each arm segment (N)."""
+        """Magnitude of the net contact force on each part of the person (N): the arm
+        segments ("right_forearm", ...), then the torso, the head (with the neck) and the legs."""
         data = self.scene.data.sensordata
-        return {k: float(np.linalg.norm(data[a : a + 3])) for k, a in self._contact.items()}
+        out = {k: float(np.linalg.norm(data[a : a + 3])) for k, a in self._contact.items()}
+        for part, adrs in self._part_contact.items():
+            out[part] = float(np.linalg.norm(sum(data[a : a + 3] for a in adrs)))
+        return out
 
     def contact_sources(self) -> dict[str, float]:
         """Normal contact force on the person split by what touches them (N): the jacket

@@ -74,6 +74,8 @@ CAPSULES_PER_SEGMENT: Mapping[str, int] = MappingProxyType(
 LANDMARKS: tuple[str, ...] = ("shoulder", "elbow", "wrist", "hand", "fingertip")
 #: Static body parts (geoms of the person's base body).
 STATIC_PARTS: tuple[str, ...] = ("torso", "head", "legs", "stool")
+#: The static parts that are the person (the stool is not) and carry contact sensors.
+SENSED_PARTS: tuple[str, ...] = ("torso", "head", "legs")
 
 #: Visual geom group of the person (its geoms both collide and are rendered).
 GEOM_GROUP = 2
@@ -81,6 +83,8 @@ GEOM_GROUP = 2
 SITE_GROUP = 4
 #: ``contact`` sensor ``reduce`` code for "netforce" (what the XML parser stores for it).
 _REDUCE_NETFORCE = 3
+#: ``contact`` sensor ``data`` bits: the force only (3 values).
+_FORCE_ONLY = 1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE)
 #: Gap kept between a hanging arm and the torso, thighs and stool at the zero pose (m).
 _CLEARANCE = 0.01
 #: Centre of mass of each segment from its proximal joint, as a fraction of its length
@@ -363,6 +367,9 @@ class HumanHandles:
     contact_sensors: Mapping[str, Mapping[str, str]]
     """side -> "arm" (whole arm) or a segment -> ``contact`` sensor name (3 values, world frame:
     the net force that part exerts on everything else; see :meth:`contact_force`)."""
+    part_sensors: Mapping[str, tuple[str, ...]]
+    """static part of the person (``SENSED_PARTS``) -> one ``contact`` sensor per geom of it
+    (summed by :meth:`part_force`)."""
     geoms: Mapping[str, tuple[str, ...]]
     """body part -> collision geom names. Parts: "<side>_upper_arm", "<side>_forearm",
     "<side>_hand" for both sides, "torso", "head" (with the neck), "legs", "stool"."""
@@ -432,6 +439,20 @@ class HumanHandles:
         sid = self._id(model, mujoco.mjtObj.mjOBJ_SENSOR, sensors[part])
         adr = int(model.sensor_adr[sid])
         return 0.0 - np.array(data.sensordata[adr : adr + 3], dtype=np.float64)  # no -0.0
+
+    def part_force(self, model: mujoco.MjModel, data: mujoco.MjData, part: str) -> FloatArray:
+        """Net contact force (N, world frame) ON a static part ("torso", "head", "legs").
+
+        The sum of the part's per-geom sensors: its geoms share one body and never touch each
+        other, so every contact is counted once. Valid after ``mj_step``/``mj_forward``.
+        """
+        if part not in self.part_sensors:
+            raise InvalidName("part", part, self.part_sensors)
+        total = np.zeros(3)
+        for name in self.part_sensors[part]:
+            adr = int(model.sensor_adr[self._id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)])
+            total -= data.sensordata[adr : adr + 3]
+        return total + 0.0  # no -0.0
 
 
 def _check_side(side: str) -> str:
@@ -672,7 +693,6 @@ def _add_arm(
         # kp = stiffness, kv = damping; ctrlrange copied from the joint range (in radians).
         act.set_to_position(kp=body.stiffness(joint), kv=body.damping(joint), inheritrange=True)
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE  # also under autolimits="false"
-    force_only = 1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE)
     sensor_targets = [("arm", mujoco.mjtObj.mjOBJ_XBODY, "upper_arm")] + [
         (segment, mujoco.mjtObj.mjOBJ_BODY, segment) for segment in SEGMENTS
     ]
@@ -682,7 +702,7 @@ def _add_arm(
             type=mujoco.mjtSensor.mjSENS_CONTACT,
             objtype=objtype,
             objname=f"{prefix}{side}_{segment}",
-            intprm=[force_only, _REDUCE_NETFORCE, 1],
+            intprm=[_FORCE_ONLY, _REDUCE_NETFORCE, 1],
         )
     return geoms
 
@@ -691,7 +711,8 @@ def build_human(spec: mujoco.MjSpec, body: HumanBody, *, name: str = "human") ->
     """Add the seated person to ``spec.worldbody`` directly (no ``attach``), names "<name>/...".
 
     Adds default classes, one static base body (torso, head, legs, stool), two jointed arms with
-    position actuators and contact sensors, and contact excludes between each arm body and the
+    position actuators and contact sensors, a contact sensor per geom of the torso, head and
+    legs, and contact excludes between each arm body and the
     base. Joint ranges are written in the spec's angle unit (``spec.compiler.degree``). Options
     (timestep, integrator) are left to the caller.
     """
@@ -711,6 +732,18 @@ def build_human(spec: mujoco.MjSpec, body: HumanBody, *, name: str = "human") ->
     geoms = _add_static_parts(root, prefix, body, classes)
     for side in SIDES:
         geoms.update(_add_arm(spec, root, prefix, side, body, classes))
+    # The robot and the cloth also touch the torso, the head and the legs; the safety monitor
+    # must see those too. A sensor matches one geom, one body or one subtree, and the base
+    # body also holds the stool, so each of the person's static geoms has its own.
+    for part in SENSED_PARTS:
+        for geom in geoms[part]:
+            spec.add_sensor(
+                name=f"{prefix}{geom}_contact",
+                type=mujoco.mjtSensor.mjSENS_CONTACT,
+                objtype=mujoco.mjtObj.mjOBJ_GEOM,
+                objname=prefix + geom,
+                intprm=[_FORCE_ONLY, _REDUCE_NETFORCE, 1],
+            )
     order = [f"{side}_{seg}" for side in SIDES for seg in SEGMENTS] + list(STATIC_PARTS)
     joints = {side: tuple(f"{side}_{j}" for j in ARM_JOINTS) for side in SIDES}
     return HumanHandles(
@@ -729,6 +762,9 @@ def build_human(spec: mujoco.MjSpec, body: HumanBody, *, name: str = "human") ->
                 s: MappingProxyType({p: f"{s}_{p}_contact" for p in ("arm", *SEGMENTS)})
                 for s in SIDES
             }
+        ),
+        part_sensors=MappingProxyType(
+            {part: tuple(f"{g}_contact" for g in geoms[part]) for part in SENSED_PARTS}
         ),
         geoms=MappingProxyType({part: geoms[part] for part in order}),
         origin_site="origin",

@@ -36,11 +36,15 @@ ISO_QUASI_STATIC: Mapping[str, float] = MappingProxyType(
         "chest": 140.0,
         "neck": 150.0,
         "face": 65.0,
+        # Not in safety.md's table; ISO/TS 15066 Table A.2 gives lower legs 130 N and thighs
+        # and knees 220 N. The legs are held to the stricter.
+        "lower legs": 130.0,
     }
 )
 
 #: Person body part -> ISO body region. Side-qualified names ("right_forearm") map like
-#: the bare part. The head is held to the face limit, the strictest that can apply to it.
+#: the bare part. The head (with the neck) is held to the face limit and the legs to the
+#: lower legs' limit: the strictest that can apply to them.
 SEGMENT_REGION: Mapping[str, str] = MappingProxyType(
     {
         "upper_arm": "upper arm and elbow",
@@ -48,6 +52,7 @@ SEGMENT_REGION: Mapping[str, str] = MappingProxyType(
         "hand": "hand and fingers",
         "torso": "back and shoulders",
         "head": "face",
+        "legs": "lower legs",
     }
 )
 

@@ -1,0 +1,45 @@
+"""The rig's view of the person: every part the robot or the cloth can press on is sensed."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from dressing_sim.dressing.person import PersonFollower
+from dressing_sim.dressing.trial import TrialConfig, grip_offset, make_rig
+from dressing_sim.scene.compose import SceneOptions, build_scene
+from dressing_sim.scene.human import SEGMENTS, SENSED_PARTS, SIDES
+from dressing_sim.scene.robot import load_baxter_spec, solve_arm_pose
+from dressing_sim.sensing.safety import Tier
+from dressing_sim.users import builtin_user
+
+
+def test_a_gripper_pressed_into_the_head_is_a_force_on_the_person() -> None:
+    profile = builtin_user("user1")
+    config = TrialConfig(jacket="coarse")
+    scene = build_scene(profile.body, SceneOptions(jacket="coarse"))
+    rig = make_rig(scene, PersonFollower(profile, grip_offset(scene)), config)
+    m, d = scene.model, scene.data
+    forces = rig.person_forces()
+    assert list(forces) == [f"{s}_{g}" for s in SIDES for g in SEGMENTS] + list(SENSED_PARTS)
+    assert max(forces.values()) < config.safety.abort  # held, nothing pressed
+    # Put the right gripper's endpoint 2 cm inside the back of the head (the robot is behind).
+    h = scene.handles.human
+    head = m.geom(h.full("head")).id
+    back = d.geom_xpos[head] - np.array([m.geom_size[head][0] - 0.02, 0.0, 0.0])
+    robot = load_baxter_spec().compile()
+    pose = solve_arm_pose({"right": back}, model=robot)
+    assert pose.position_error < 0.01
+    for i in range(robot.njnt):
+        d.qpos[m.jnt_qposadr[m.joint(f"robot/{robot.joint(i).name}").id]] = pose.qpos[i]
+    mujoco.mj_forward(m, d)
+    forces = rig.person_forces()
+    np.testing.assert_allclose(
+        forces["head"], np.linalg.norm(h.part_force(m, d, "head")), rtol=1e-12
+    )
+    assert forces["head"] > config.safety.abort
+    assert rig.contact_sources()["robot"] > config.safety.abort
+    # The monitor stops on it, and names the head.
+    tier = rig.safety.check(0.0, forces)
+    assert tier in (Tier.ABORT, Tier.HARD_FAIL)
+    assert rig.safety.events[-1].part == "head"
