@@ -25,7 +25,7 @@ from typing import Any
 
 from dressing_sim.dressing.trial import TrialConfig, run_trial
 from dressing_sim.errors import ConfigError, DatasetError
-from dressing_sim.io import ensure_dir, write_json_atomic
+from dressing_sim.io import ensure_dir, save_figure, write_json_atomic
 from dressing_sim.optim.rules import resolve_rule
 from dressing_sim.provenance import machine, versions
 from dressing_sim.users import builtin_user
@@ -675,8 +675,7 @@ def plot_curves(
             if r == 0 and c == 0:
                 ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, Path(path), dpi=110)
     return path
 
 

@@ -198,6 +198,7 @@ def test_plot_is_written(tmp_path: Path) -> None:
     fresh = _summary([12.0, 6.0, 4.0], [3.0, 0.0])
     path = regress.plot_curves({"user1-adam": _doc()}, {"user1-adam": fresh}, tmp_path / "p.png")
     assert path.stat().st_size > 1000
+    assert [p.name for p in tmp_path.iterdir()] == ["p.png"]  # written by rename, none left over
 
 
 def test_committed_baselines_are_well_formed() -> None:

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from dressing_sim.io import ensure_dir, write_json_atomic
+from dressing_sim.io import ensure_dir, save_figure, write_json_atomic
 from dressing_sim.users import UserProfile
 
 
@@ -25,8 +25,7 @@ def _save_image(
     ax.set_title(title, fontsize=9)
     ax.axis("off")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save_figure(fig, Path(path), dpi=100)
 
 
 def write_perception(profile: UserProfile, out: Path, *, seed: int, jacket: str) -> str:

@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from dressing_sim.io import save_figure
 from dressing_sim.optim.algorithm import OptimisationResult
 from dressing_sim.synthetic.dataset import PathPair
 
@@ -32,8 +33,7 @@ def plot_iterations(
         ax.set_aspect("equal")
         ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
+    save_figure(fig, Path(out), dpi=120)
 
 
 def plot_distributions(records: list[dict[str, Any]], out: Path) -> None:
@@ -52,5 +52,4 @@ def plot_distributions(records: list[dict[str, Any]], out: Path) -> None:
         if key != "iterations":
             ax.set_yscale("log")
     fig.tight_layout()
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
+    save_figure(fig, Path(out), dpi=120)
