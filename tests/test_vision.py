@@ -15,7 +15,7 @@ import pytest
 from dressing_sim.errors import ConfigError, ModelError
 from dressing_sim.scene.compose import SceneOptions, build_scene
 from dressing_sim.scene.human import HumanBody, arm_pose_to_qpos, set_arm_pose
-from dressing_sim.vision.depth import CameraConfig, capture_depth
+from dressing_sim.vision.depth import CameraConfig, RayCache, capture_depth
 from dressing_sim.vision.forest import (
     BG_DEPTH,
     BodyPartForest,
@@ -111,6 +111,41 @@ def test_scene_depth_head_and_parts(scene) -> None:  # type: ignore[no-untyped-d
         assert parts & set(window.ravel().tolist()), side
     assert np.any(labels == ROBOT)
     assert labels[0, -1] == PART_INDEX["background"]
+
+
+def test_the_ray_cache_gives_the_same_image_bit_for_bit() -> None:
+    scene = build_scene(HumanBody.default(), SceneOptions(jacket="coarse"))
+    m, d, human = scene.model, scene.data, scene.handles.human
+    cam, cache = scene.handles.top_camera, RayCache()
+    rng = np.random.default_rng(5)
+    pixels = 160 * 120
+    robot_joint = m.jnt_qposadr[m.joint("robot/right_s0").id]
+
+    def same(expect_cast: str) -> None:
+        before = cache.cast
+        mujoco.mj_forward(m, d)
+        full, cached = capture_depth(m, d, cam), capture_depth(m, d, cam, cache=cache)
+        assert cached.depth.tobytes() == full.depth.tobytes()
+        assert cached.geom_id.tobytes() == full.geom_id.tobytes()
+        cast = cache.cast - before
+        if expect_cast == "all":
+            assert cast == pixels
+        elif expect_cast == "none":
+            assert cast == 0
+        else:
+            assert 0 < cast < 0.5 * pixels
+
+    same("all")  # nothing cached yet
+    same("none")  # nothing moved
+    for _ in range(6):  # one arm at a time, as perception moves them
+        side = str(rng.choice(["right", "left"]))
+        pose = {"shoulder_flex": rng.uniform(0.0, 1.5), "shoulder_abd": rng.uniform(0.0, 1.2)}
+        set_arm_pose(m, d, human, side, arm_pose_to_qpos(scene.body, clip=True, **pose))
+        same("some")
+    d.qpos[robot_joint] += 0.3  # the robot's arm moves: its geoms are cast again
+    same("some")
+    m.cam_pos[m.camera(cam).id][0] += 0.05  # the camera moves: everything is
+    same("all")
 
 
 def test_no_opengl_needed() -> None:

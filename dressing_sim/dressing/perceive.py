@@ -81,8 +81,11 @@ class _Eyes:
         self.mode = mode
         if mode == "vision":
             from dressing_sim.vision import PoseEstimator
+            from dressing_sim.vision.depth import RayCache
 
             self.estimator = PoseEstimator.load_or_train()
+            # Only the person's arms move between the images: cast again only near them.
+            self.rays = RayCache()
         self.last_frame: Any = None
         self.last_estimate: Any = None
 
@@ -95,7 +98,9 @@ class _Eyes:
             return dict(self.truth(side))
         from dressing_sim.vision import capture_depth
 
-        frame = capture_depth(self.scene.model, self.scene.data, self.scene.handles.top_camera)
+        frame = capture_depth(
+            self.scene.model, self.scene.data, self.scene.handles.top_camera, cache=self.rays
+        )
         estimate = self.estimator.estimate(frame)
         self.last_frame, self.last_estimate = frame, estimate
         return {lm: estimate.joints[side][lm] for lm in LANDMARKS}

@@ -129,13 +129,78 @@ def _camera_rays(width: int, height: int, fx: float, fy: float) -> FloatArray:
     return rays
 
 
+class RayCache:
+    """The last image's rays, so the next image of the same camera casts only where geoms moved.
+
+    A ray's hit depends only on the geoms it could meet. Pixels outside the image bounds of
+    every geom that moved since the cached image (at its old and its new pose, each bounded by
+    its bounding sphere) read the cached hit; the rest are cast again. The image is the same
+    bit for bit as a full cast (``tests/test_vision.py``). Use one cache per scene and camera
+    while only a few geoms move between images (a person moving an arm under a still camera).
+    Flexes are intersected in full every time.
+    """
+
+    def __init__(self) -> None:
+        self._key: tuple[object, ...] | None = None
+        self._poses: FloatArray | None = None
+        self._gid: NDArray[np.int32] | None = None
+        self._dist: FloatArray | None = None
+        self.cast = 0
+        """Rays cast so far through this cache (for benchmarks)."""
+
+
+def _visible_geoms(model: mujoco.MjModel) -> IntArray:
+    return np.flatnonzero(np.isin(model.geom_group, VISIBLE_GROUPS))
+
+
+def _moved_pixels(
+    model: mujoco.MjModel,
+    geoms: IntArray,
+    centres: FloatArray,
+    pos: FloatArray,
+    mat: FloatArray,
+    intr: tuple[float, float, float, float],
+    config: CameraConfig,
+) -> NDArray[np.bool_] | None:
+    """(H*W,) pixels whose ray may meet one of the bounding spheres, or None for all of them."""
+    fx, fy, cx, cy = intr
+    w, h = config.width, config.height
+    r = model.geom_rbound[geoms]
+    if np.any(r <= 0.0):  # a plane or a height field: unbounded
+        return None
+    cam = (centres - pos) @ mat
+    z = -cam[:, 2]
+    if np.any(z - r <= 1e-3):  # reaching behind the camera
+        return None
+    # The sphere lies in the cube around it, and x/z, y/z over the cube are extreme at its
+    # corners; one pixel more on each side covers the rounding to pixel centres.
+    span = r[:, None] * np.array([-1.0, 1.0])
+    xs, ys, zs = cam[:, :1] + span, cam[:, 1:2] + span, z[:, None] + span
+    cols = cx + fx * xs[:, :, None] / zs[:, None, :]
+    rows = cy - fy * ys[:, :, None] / zs[:, None, :]
+    c0 = np.clip(np.floor(cols.min(axis=(1, 2))).astype(np.int64) - 1, 0, w)
+    c1 = np.clip(np.ceil(cols.max(axis=(1, 2))).astype(np.int64) + 2, 0, w)
+    r0 = np.clip(np.floor(rows.min(axis=(1, 2))).astype(np.int64) - 1, 0, h)
+    r1 = np.clip(np.ceil(rows.max(axis=(1, 2))).astype(np.int64) + 2, 0, h)
+    mask = np.zeros((h, w), dtype=bool)
+    for k in range(len(r)):
+        mask[r0[k] : r1[k], c0[k] : c1[k]] = True
+    return mask.ravel()
+
+
 def capture_depth(
     model: mujoco.MjModel,
     data: mujoco.MjData,
     camera: str = "top_depth",
     config: CameraConfig | None = None,
+    *,
+    cache: RayCache | None = None,
 ) -> DepthFrame:
-    """Depth image of ``camera`` at the current kinematics (call ``mj_forward`` first)."""
+    """Depth image of ``camera`` at the current kinematics (call ``mj_forward`` first).
+
+    With a ``cache`` only the rays near geoms that moved since its last image are cast again
+    (see :class:`RayCache`); the image is the same.
+    """
     config = config or CameraConfig()
     cam_id = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera))
     if cam_id < 0:
@@ -152,9 +217,50 @@ def capture_depth(
     geomgroup[list(VISIBLE_GROUPS)] = 1
     gid = np.empty(n, dtype=np.int32)
     dist = np.empty(n, dtype=np.float64)
-    mujoco.mj_multiRay(
-        model, data, pos, rays.ravel(), geomgroup, 1, -1, gid, dist, None, n, config.max_depth
-    )
+    todo: NDArray[np.bool_] | None = None
+    if cache is not None:
+        geoms = _visible_geoms(model)
+        poses = np.concatenate([data.geom_xpos[geoms], data.geom_xmat[geoms]], axis=1)
+        key = (id(model), cam_id, config, pos.tobytes(), mat.tobytes(), model.geom_rbound.tobytes())
+        if cache._key == key and cache._poses is not None:
+            moved = np.any(poses != cache._poses, axis=1)
+            centres = np.concatenate([poses[moved, :3], cache._poses[moved, :3]])
+            todo = _moved_pixels(
+                model, np.tile(geoms[moved], 2), centres, pos, mat, (fx, fy, cx, cy), config
+            )
+        if todo is not None:
+            assert cache._gid is not None and cache._dist is not None
+            gid[:], dist[:] = cache._gid, cache._dist
+            idx = np.flatnonzero(todo)
+            if len(idx):
+                sub = np.ascontiguousarray(rays[idx])
+                g_sub = np.empty(len(idx), dtype=np.int32)
+                d_sub = np.empty(len(idx), dtype=np.float64)
+                mujoco.mj_multiRay(
+                    model,
+                    data,
+                    pos,
+                    sub.ravel(),
+                    geomgroup,
+                    1,
+                    -1,
+                    g_sub,
+                    d_sub,
+                    None,
+                    len(idx),
+                    config.max_depth,
+                )
+                gid[idx], dist[idx] = g_sub, d_sub
+            cache.cast += len(idx)
+        cache._key, cache._poses = key, poses
+    if todo is None:
+        mujoco.mj_multiRay(
+            model, data, pos, rays.ravel(), geomgroup, 1, -1, gid, dist, None, n, config.max_depth
+        )
+        if cache is not None:
+            cache.cast += n
+    if cache is not None:
+        cache._gid, cache._dist = gid.copy(), dist.copy()
     hit = (gid >= 0) & (dist >= 0.0) & (dist <= config.max_depth)
     depth = np.where(hit, dist, np.inf)
     gid = np.where(hit, gid, -1)
