@@ -5,6 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from dressing_sim.dressing.motion import MotionConfig, RobotIK, _arm_collision_geoms
 from dressing_sim.dressing.person import PersonFollower
 from dressing_sim.dressing.trial import TrialConfig, grip_offset, make_rig
 from dressing_sim.scene.compose import SceneOptions, build_scene
@@ -43,3 +44,26 @@ def test_a_gripper_pressed_into_the_head_is_a_force_on_the_person() -> None:
     tier = rig.safety.check(0.0, forces)
     assert tier in (Tier.ABORT, Tier.HARD_FAIL)
     assert rig.safety.events[-1].part == "head"
+
+
+def test_ik_keeps_the_arms_off_the_torso_and_head() -> None:
+    scene = build_scene(builtin_user("user1").body, SceneOptions(jacket="coarse"))
+    config = MotionConfig()
+    ik = RobotIK(scene, config)
+    m = ik.model
+    person = {g for g in range(m.ngeom) if m.geom(g).name.startswith("person_")}
+    pairs = [p for p in ik.collision.geom_id_pairs if person & set(p)]
+    arm = set(_arm_collision_geoms(m, "right"))
+    assert {g for p in pairs for g in p} >= person  # every torso and head geom is avoided
+    assert arm & {g for p in pairs for g in p}
+    # Aim the right gripper at the centre of the head, from behind, for 3 s of control ticks.
+    h = scene.handles.human
+    head = scene.data.geom_xpos[scene.model.geom(h.full("head")).id].copy()
+    closest = np.inf
+    for _ in range(300):
+        ik.step({"right": head})
+        d = ik.configuration.data
+        closest = min(closest, min(mujoco.mj_geomDistance(m, d, a, b, 0.5, None) for a, b in pairs))
+    assert closest >= config.collision_margin - 0.003
+    gripper = ik.endpoint("right")
+    assert np.linalg.norm(gripper - head) > m.geom_size[m.geom("person_head_1").id][0]

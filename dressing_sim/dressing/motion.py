@@ -305,8 +305,11 @@ def _add_person_obstacles(spec: mujoco.MjSpec, scene: DressingScene) -> list[str
                 size=m.geom_size[g].copy(),
                 pos=d.geom_xpos[g].copy(),
                 quat=quat,
-                contype=0,
-                conaffinity=0,
+                # mink pairs only geoms whose contype and conaffinity match; with 0 here it
+                # dropped every pair with the person. This model is never stepped, so these
+                # bits create no contacts.
+                contype=1,
+                conaffinity=1,
                 group=5,
             )
             names.append(name)
