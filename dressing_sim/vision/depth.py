@@ -136,17 +136,75 @@ class RayCache:
     every geom that moved since the cached image (at its old and its new pose, each bounded by
     its bounding sphere) read the cached hit; the rest are cast again. The image is the same
     bit for bit as a full cast (``tests/test_vision.py``). Use one cache per scene and camera
-    while only a few geoms move between images (a person moving an arm under a still camera).
-    Flexes are intersected in full every time.
+    while only a few geoms move between images (a person moving an arm under a still camera);
+    the model itself (geom sizes, groups) must not change. Flexes are intersected in full
+    every time.
     """
 
     def __init__(self) -> None:
         self._key: tuple[object, ...] | None = None
         self._poses: FloatArray | None = None
-        self._gid: NDArray[np.int32] | None = None
-        self._dist: FloatArray | None = None
+        self._hits: tuple[NDArray[np.int32], FloatArray] | None = None
         self.cast = 0
         """Rays cast so far through this cache (for benchmarks)."""
+
+    def cast_rays(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        cam_id: int,
+        rays: FloatArray,
+        intr: tuple[float, float, float, float],
+        config: CameraConfig,
+    ) -> tuple[NDArray[np.int32], FloatArray]:
+        """Geom id and distance of every ray, cast again only near the geoms that moved."""
+        pos, mat = data.cam_xpos[cam_id], data.cam_xmat[cam_id].reshape(3, 3)
+        geoms = _visible_geoms(model)
+        poses = np.concatenate([data.geom_xpos[geoms], data.geom_xmat[geoms]], axis=1)
+        key = (id(model), cam_id, config, pos.tobytes(), mat.tobytes())
+        todo, hits = None, self._hits
+        if self._key == key and self._poses is not None and hits is not None:
+            moved = np.any(poses != self._poses, axis=1)
+            centres = np.concatenate([poses[moved, :3], self._poses[moved, :3]])
+            todo = _moved_pixels(model, np.tile(geoms[moved], 2), centres, pos, mat, intr, config)
+        if todo is None or hits is None:
+            gid, dist = _multi_ray(model, data, pos, rays, config.max_depth)
+            self.cast += len(rays)
+        else:
+            gid, dist = hits[0].copy(), hits[1].copy()
+            idx = np.flatnonzero(todo)
+            if len(idx):
+                gid[idx], dist[idx] = _multi_ray(model, data, pos, rays[idx], config.max_depth)
+            self.cast += len(idx)
+        self._key, self._poses, self._hits = key, poses, (gid.copy(), dist.copy())
+        return gid, dist
+
+
+def _multi_ray(
+    model: mujoco.MjModel, data: mujoco.MjData, pos: FloatArray, rays: FloatArray, cutoff: float
+) -> tuple[NDArray[np.int32], FloatArray]:
+    """``mj_multiRay`` from ``pos`` along each row of ``rays``, against the visible groups."""
+    n = len(rays)
+    geomgroup = np.zeros(mujoco.mjNGROUP, dtype=np.uint8)
+    geomgroup[list(VISIBLE_GROUPS)] = 1
+    gid = np.empty(n, dtype=np.int32)
+    dist = np.empty(n, dtype=np.float64)
+    vec = np.ascontiguousarray(rays).ravel()
+    mujoco.mj_multiRay(
+        model,
+        data,
+        np.asarray(pos, dtype=np.float64),
+        vec,
+        geomgroup,
+        1,
+        -1,
+        gid,
+        dist,
+        None,
+        n,
+        cutoff,
+    )
+    return gid, dist
 
 
 def _visible_geoms(model: mujoco.MjModel) -> IntArray:
@@ -212,55 +270,10 @@ def capture_depth(
     pos = np.array(data.cam_xpos[cam_id], dtype=np.float64)
     mat = np.array(data.cam_xmat[cam_id], dtype=np.float64).reshape(3, 3)
     rays = np.ascontiguousarray(rays_cam @ mat.T)
-    n = rays.shape[0]
-    geomgroup = np.zeros(mujoco.mjNGROUP, dtype=np.uint8)
-    geomgroup[list(VISIBLE_GROUPS)] = 1
-    gid = np.empty(n, dtype=np.int32)
-    dist = np.empty(n, dtype=np.float64)
-    todo: NDArray[np.bool_] | None = None
-    if cache is not None:
-        geoms = _visible_geoms(model)
-        poses = np.concatenate([data.geom_xpos[geoms], data.geom_xmat[geoms]], axis=1)
-        key = (id(model), cam_id, config, pos.tobytes(), mat.tobytes(), model.geom_rbound.tobytes())
-        if cache._key == key and cache._poses is not None:
-            moved = np.any(poses != cache._poses, axis=1)
-            centres = np.concatenate([poses[moved, :3], cache._poses[moved, :3]])
-            todo = _moved_pixels(
-                model, np.tile(geoms[moved], 2), centres, pos, mat, (fx, fy, cx, cy), config
-            )
-        if todo is not None:
-            assert cache._gid is not None and cache._dist is not None
-            gid[:], dist[:] = cache._gid, cache._dist
-            idx = np.flatnonzero(todo)
-            if len(idx):
-                sub = np.ascontiguousarray(rays[idx])
-                g_sub = np.empty(len(idx), dtype=np.int32)
-                d_sub = np.empty(len(idx), dtype=np.float64)
-                mujoco.mj_multiRay(
-                    model,
-                    data,
-                    pos,
-                    sub.ravel(),
-                    geomgroup,
-                    1,
-                    -1,
-                    g_sub,
-                    d_sub,
-                    None,
-                    len(idx),
-                    config.max_depth,
-                )
-                gid[idx], dist[idx] = g_sub, d_sub
-            cache.cast += len(idx)
-        cache._key, cache._poses = key, poses
-    if todo is None:
-        mujoco.mj_multiRay(
-            model, data, pos, rays.ravel(), geomgroup, 1, -1, gid, dist, None, n, config.max_depth
-        )
-        if cache is not None:
-            cache.cast += n
-    if cache is not None:
-        cache._gid, cache._dist = gid.copy(), dist.copy()
+    if cache is None:
+        gid, dist = _multi_ray(model, data, pos, rays, config.max_depth)
+    else:
+        gid, dist = cache.cast_rays(model, data, cam_id, rays, (fx, fy, cx, cy), config)
     hit = (gid >= 0) & (dist >= 0.0) & (dist <= config.max_depth)
     depth = np.where(hit, dist, np.inf)
     gid = np.where(hit, gid, -1)
