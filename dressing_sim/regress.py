@@ -104,8 +104,10 @@ BASELINES: tuple[Baseline, ...] = (
     Baseline(user="user1", optimiser="sgd"),
     Baseline(user="user4", optimiser="sgd"),
     Baseline(user="user4", optimiser="adam", perception="vision"),
+    # Aborts in its first iteration since IK keeps the gripper off the torso: guards that path.
     Baseline(user="user1", optimiser="adam", w0_offset=0.10),
-    Baseline(user="user1", optimiser="sgd", w0_offset=0.10),
+    # Meets one resistance and converges: the steady curve with resistance in it.
+    Baseline(user="user6", optimiser="adam", w0_offset=0.08),
 )
 BASELINE_NAMES: tuple[str, ...] = tuple(b.name for b in BASELINES)
 

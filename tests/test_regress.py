@@ -218,8 +218,8 @@ def test_committed_baselines_are_well_formed() -> None:
 # ------------------------------------------------------------------------------ real physics
 
 PHYSICS_BASELINE = "user1-adam"
-RESISTING_BASELINE = "user1-sgd-low10cm"
-"""W0 10 cm below the arm: its golden curve has a resistance, so tau_f decides it."""
+RESISTING_BASELINE = "user6-adam-low8cm"
+"""W0 8 cm below the arm: its golden curve has a resistance, so tau_f decides it."""
 STALE = f"are the golden curves stale? run `{regress.COMMAND}`"
 
 
@@ -240,10 +240,6 @@ def _heavier_jacket(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(compose.SceneOptions, "jacket_options", heavier)
 
 
-def _lower_threshold(config: TrialConfig) -> TrialConfig:
-    return replace(config, force=replace(config.force, threshold=3.5))
-
-
 @pytest.mark.slow
 def test_check_passes_unchanged_and_fails_with_a_heavier_jacket(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
@@ -260,12 +256,19 @@ def test_check_passes_unchanged_and_fails_with_a_heavier_jacket(
 
 
 @pytest.mark.slow
-def test_check_fails_with_a_lower_force_threshold(tmp_path: Path) -> None:
+def test_check_fails_with_a_force_threshold_above_the_resistance(tmp_path: Path) -> None:
     doc = regress.load_baselines(names=[RESISTING_BASELINE])[RESISTING_BASELINE]
+    right = doc["arms"]["right"]["golden"]
     # tau_f only decides which forces count as resistance: the golden run must have one.
-    assert any(e > 0 for arm in doc["arms"].values() for e in arm["golden"]["energies"])
-    report = regress.check(
-        out=tmp_path, names=[RESISTING_BASELINE], jobs=1, config_override=_lower_threshold
-    )
+    assert any(e > 0 for e in right["energies"])
+    # Above the golden run's largest windowed force nothing can be detected. (A lower tau_f,
+    # 3.5 N, was tried first: the resistance arrives as a step past both, the trial is the
+    # same bit for bit, so it is no witness.)
+    above = right["peak_wrist"] + 0.5
+
+    def raised(config: TrialConfig) -> TrialConfig:
+        return replace(config, force=replace(config.force, threshold=above))
+
+    report = regress.check(out=tmp_path, names=[RESISTING_BASELINE], jobs=1, config_override=raised)
     assert not report.ok, report.text
     assert not any(r.quantity.startswith("config.") for r in report.failures)
