@@ -3,7 +3,7 @@
     .venv/bin/dressing-sim experiment --compare-optimisers --trials 1 --jacket coarse \\
         --w0-offset 0.1 --detect rising --jobs 2 --out results/compare-low10-rising
     .venv/bin/python experiments/fig3_paths.py results/compare-low10-rising \\
-        --optimiser adam --users user2 user4 --out docs/fig3_paths.png
+        --optimiser adam --users user2 user6 --out docs/fig3_paths.png
 
 Each (user, optimiser) row is its first trial, as in the run's own ``paths.png``.
 """
@@ -21,7 +21,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run", type=Path, help="a dress or experiment output folder")
     parser.add_argument("--optimiser", default="adam")
-    parser.add_argument("--users", nargs="+", default=["user2", "user4"])
+    parser.add_argument("--users", nargs="+", default=["user2", "user6"])
     parser.add_argument("--out", type=Path, default=Path("docs/fig3_paths.png"))
     args = parser.parse_args()
     records = [
