@@ -44,8 +44,14 @@ def machine() -> dict[str, Any]:
     try:
         from threadpoolctl import threadpool_info
 
+        # BLAS only: an OpenMP runtime is listed once a library that uses it (scikit-learn) has
+        # loaded, which says when this was called, not what the machine is.
         out["blas"] = sorted(
-            {f"{i['internal_api']} {i.get('architecture', '?')}" for i in threadpool_info()}
+            {
+                f"{i['internal_api']} {i.get('architecture', '?')}"
+                for i in threadpool_info()
+                if i.get("user_api") == "blas"
+            }
         )
     except ImportError:
         pass

@@ -565,13 +565,21 @@ def version_notes(docs: dict[str, dict[str, Any]]) -> list[str]:
         there = doc.get("machine")
         if there is None:
             notes.append(f"note: {name} does not say which machine made it")
-        elif there != here:
+        elif _kind(there) != _kind(here):
             notes.append(
                 f"note: {name} was made on another machine ({_machine_text(there)}; this one: "
                 f"{_machine_text(here)}); its bands cover a run's last digits, not a change of "
                 "machine (experiments/baselines/README.md)"
             )
     return notes
+
+
+def _kind(m: dict[str, Any]) -> tuple[Any, ...]:
+    """What decides a machine's rounding: the CPU, its SIMD extensions and the BLAS kernels.
+    Files written before ``machine()`` kept BLAS only may list an OpenMP runtime; it is not
+    compared."""
+    blas = tuple(b for b in m.get("blas", []) if not str(b).startswith("openmp"))
+    return (m.get("cpu"), tuple(m.get("simd", [])), blas)
 
 
 def _machine_text(m: dict[str, Any]) -> str:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import copy
 import json
 import re
+import subprocess
+import sys
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -89,6 +91,12 @@ def test_notes_name_other_versions_and_another_machine() -> None:
     (note,) = regress.version_notes({"a": elsewhere})
     assert "a was made on another machine (Other CPU, avx512f, ;" in note
     assert "not a change of machine" in note
+    # An OpenMP runtime listed by an older file (loaded or not, it is the same machine).
+    with_openmp = {
+        **doc,
+        "machine": {**doc["machine"], "blas": [*doc["machine"]["blas"], "openmp ?"]},
+    }
+    assert regress.version_notes({"a": with_openmp}) == []
     unknown = {k: v for k, v in doc.items() if k != "machine"}
     assert regress.version_notes({"a": unknown}) == ["note: a does not say which machine made it"]
 
@@ -272,3 +280,16 @@ def test_check_fails_with_a_force_threshold_above_the_resistance(tmp_path: Path)
     report = regress.check(out=tmp_path, names=[RESISTING_BASELINE], jobs=1, config_override=raised)
     assert not report.ok, report.text
     assert not any(r.quantity.startswith("config.") for r in report.failures)
+
+
+def test_machine_does_not_depend_on_what_is_loaded() -> None:
+    """The same process, before and after scikit-learn (which loads an OpenMP runtime)."""
+    code = (
+        "from dressing_sim.provenance import machine\n"
+        "before = machine()\n"
+        "import sklearn.ensemble  # noqa: F401\n"
+        "after = machine()\n"
+        "print(before == after, any('openmp' in b for b in after.get('blas', [])))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["True", "False"]
