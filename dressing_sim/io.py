@@ -47,7 +47,7 @@ def write_text_atomic(path: Path, text: str) -> None:
         raise
 
 
-def save_figure(fig: Any, path: Path, *, dpi: int) -> None:
+def save_figure(fig: Any, path: str | os.PathLike[str], *, dpi: int) -> None:
     """Save a matplotlib figure as PNG beside ``path``, rename it into place, close it."""
     import matplotlib.pyplot as plt
 

@@ -685,7 +685,7 @@ def plot_curves(
             if r == 0 and c == 0:
                 ax.legend(fontsize=7)
     fig.tight_layout()
-    save_figure(fig, Path(path), dpi=110)
+    save_figure(fig, path, dpi=110)
     return path
 
 

@@ -25,7 +25,7 @@ def _save_image(
     ax.set_title(title, fontsize=9)
     ax.axis("off")
     fig.tight_layout()
-    save_figure(fig, Path(path), dpi=100)
+    save_figure(fig, path, dpi=100)
 
 
 def write_perception(profile: UserProfile, out: Path, *, seed: int, jacket: str) -> str:

@@ -33,7 +33,7 @@ def plot_iterations(
         ax.set_aspect("equal")
         ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
-    save_figure(fig, Path(out), dpi=120)
+    save_figure(fig, out, dpi=120)
 
 
 def plot_distributions(records: list[dict[str, Any]], out: Path) -> None:
@@ -52,4 +52,4 @@ def plot_distributions(records: list[dict[str, Any]], out: Path) -> None:
         if key != "iterations":
             ax.set_yscale("log")
     fig.tight_layout()
-    save_figure(fig, Path(out), dpi=120)
+    save_figure(fig, out, dpi=120)

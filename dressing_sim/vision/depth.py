@@ -153,12 +153,14 @@ class RayCache:
         model: mujoco.MjModel,
         data: mujoco.MjData,
         cam_id: int,
+        pos: FloatArray,
+        mat: FloatArray,
         rays: FloatArray,
         intr: tuple[float, float, float, float],
         config: CameraConfig,
     ) -> tuple[NDArray[np.int32], FloatArray]:
-        """Geom id and distance of every ray, cast again only near the geoms that moved."""
-        pos, mat = data.cam_xpos[cam_id], data.cam_xmat[cam_id].reshape(3, 3)
+        """Geom id and distance of every ray from the camera at ``pos`` with axes ``mat``, cast
+        again only near the geoms that moved."""
         geoms = _visible_geoms(model)
         poses = np.concatenate([data.geom_xpos[geoms], data.geom_xmat[geoms]], axis=1)
         key = (id(model), cam_id, config, pos.tobytes(), mat.tobytes())
@@ -193,7 +195,7 @@ def _multi_ray(
     mujoco.mj_multiRay(
         model,
         data,
-        np.asarray(pos, dtype=np.float64),
+        pos,
         vec,
         geomgroup,
         1,
@@ -273,7 +275,7 @@ def capture_depth(
     if cache is None:
         gid, dist = _multi_ray(model, data, pos, rays, config.max_depth)
     else:
-        gid, dist = cache.cast_rays(model, data, cam_id, rays, (fx, fy, cx, cy), config)
+        gid, dist = cache.cast_rays(model, data, cam_id, pos, mat, rays, (fx, fy, cx, cy), config)
     hit = (gid >= 0) & (dist >= 0.0) & (dist <= config.max_depth)
     depth = np.where(hit, dist, np.inf)
     gid = np.where(hit, gid, -1)

@@ -277,4 +277,4 @@ def plot_movement_space(
     axes[0].legend(fontsize=8, loc="best")
     fig.suptitle(f"hand movement space: k={space.n_components} (BIC), {space.n_points} points")
     fig.tight_layout()
-    save_figure(fig, Path(path), dpi=100)
+    save_figure(fig, path, dpi=100)
