@@ -156,6 +156,63 @@ def test_a_probe_abort_becomes_the_termination_reason() -> None:
     np.testing.assert_array_equal(result.final_path, STRAIGHT)
 
 
+class ResistThenAbortProbe(FieldProbe):
+    """Resists at every move until the third, which aborts (a squeeze after two detections)."""
+
+    def __init__(self) -> None:
+        super().__init__(lambda p: np.array([0.0, -1.0]))
+        self.calls = 0
+
+    def move_towards(self, goal: np.ndarray, threshold: float) -> Resistance | None:
+        self.calls += 1
+        if self.calls == 3:
+            raise ProbeAborted("safety_abort", "force on the person above 35 N")
+        return super().move_towards(goal, threshold)
+
+
+def test_an_abort_keeps_the_detections_of_the_iteration_it_cut_short() -> None:
+    config = OptimiserConfig(tau_g=0.5, tau_energy=0.0, t_max=3)
+    path = np.array([[0.0, 0.0], [1.0, 0.0]])
+    result = optimise_path(path, ResistThenAbortProbe(), make_rule("sgd"), config)
+    assert result.termination == "safety_abort"
+    assert result.iterations == 0 and result.energies == []
+    assert [d.iteration for d in result.detections] == [1, 1]
+    assert [d.magnitude for d in result.detections] == [1.0, 1.0]
+    assert json.loads(result.to_json())["detections"][1]["iteration"] == 1
+
+
+class ScriptedProbe(FieldProbe):
+    """Answers move_towards from a script: a force to resist with, None, or "abort"."""
+
+    def __init__(self, script: list[object]) -> None:
+        super().__init__(no_force)
+        self.script = list(script)
+
+    def move_towards(self, goal: np.ndarray, threshold: float) -> Resistance | None:
+        self.moves.append(("towards", np.array(goal, dtype=float)))
+        answer = self.script.pop(0)
+        if answer == "abort":
+            raise ProbeAborted("safety_abort", "squeeze")
+        if answer is None:
+            self.position = np.array(goal, dtype=float)
+            return None
+        force = np.asarray(answer, dtype=float)
+        point = (self.position + np.asarray(goal)) / 2
+        self.position = point
+        return Resistance(point, force, float(np.linalg.norm(force)), at_goal=False)
+
+
+def test_completed_iterations_are_not_recorded_twice_when_a_later_one_aborts() -> None:
+    # Iteration 1: a 2 N resistance, then free; iteration 2: a 3 N one, then the abort.
+    script: list[object] = [[0.0, -2.0], None, [0.0, -3.0], "abort"]
+    config = OptimiserConfig(tau_g=0.5, tau_energy=0.0, t_max=5)
+    path = np.array([[0.0, 0.0], [1.0, 0.0]])
+    result = optimise_path(path, ScriptedProbe(script), make_rule("sgd"), config)
+    assert result.termination == "safety_abort"
+    assert result.energies == [2.0]
+    assert [(d.iteration, d.magnitude) for d in result.detections] == [(1, 2.0), (2, 3.0)]
+
+
 def test_same_inputs_give_bitwise_equal_results() -> None:
     for method in RULES:
         runs = [

@@ -179,8 +179,8 @@ def test_resistance_sources_line_up_with_detections(records: list[dict[str, Any]
     for arm in records[0]["arms"]:
         sources = arm["resistance_sources"]
         assert all(set(s) == {"cloth", "robot"} and min(s.values()) >= 0.0 for s in sources)
-        if arm["termination"] in ("converged", "t_max"):
-            assert len(sources) == len(arm["detections"])
+        # Every termination: an abort keeps the detections of the iteration it cut short.
+        assert len(sources) == len(arm["detections"])
 
 
 def test_second_arm_out_of_jacket_reach_is_unreachable() -> None:

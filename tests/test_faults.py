@@ -12,6 +12,7 @@ from dressing_sim.dressing.experiment import read_trials, run_trials
 from dressing_sim.dressing.faults import FaultConfig
 from dressing_sim.dressing.trial import TrialConfig, run_trial
 from dressing_sim.errors import ConfigError, InvalidName
+from dressing_sim.record.sink import NullSink
 from dressing_sim.users import builtin_user
 
 BASE = TrialConfig(jacket="coarse", perception="truth", t_max=1, settle=0.3)
@@ -95,3 +96,36 @@ def test_random_users_stay_finite_in_range_and_safe(seed: int) -> None:
             assert force < ISO_QUASI_STATIC[region_of(part)]
             if arm["termination"] != "safety_abort":
                 assert force <= BASE.safety.abort
+
+
+def test_an_abort_after_a_detection_keeps_the_detection() -> None:
+    # user6 from 8 cm below its arm meets its first resistance at 12.3 s of simulated time
+    # (the regression baseline user6-adam-low8cm); the push comes after it, in iteration 1.
+    config = TrialConfig(
+        jacket="coarse",
+        perception="truth",
+        t_max=1,
+        w0_offset=0.08,
+        fault=FaultConfig(kind="force_spike", at=13.0, magnitude=120.0),
+    )
+
+    class Detections(NullSink):
+        def __init__(self) -> None:
+            self.iteration: int | None = None
+            self.logged: list[tuple[int | None, float]] = []
+
+        def set_time(self, *, iteration: int | None = None, **_: object) -> None:
+            if iteration is not None:
+                self.iteration = iteration
+
+        def log_detection(self, point: object, force: object, magnitude: float) -> None:
+            self.logged.append((self.iteration, magnitude))
+
+    sink = Detections()
+    arm = _arm(run_trial(builtin_user("user6"), config, sink=sink))
+    assert arm["termination"] == "safety_abort"
+    assert arm["iterations"] == 0 and arm["energies"] == []
+    assert [d["iteration"] for d in arm["detections"]] == [1]
+    assert len(arm["resistance_sources"]) == len(arm["detections"])
+    # The recording shows it too, at the iteration it belongs to.
+    assert sink.logged == [(1, arm["detections"][0]["magnitude"])]

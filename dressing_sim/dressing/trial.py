@@ -478,6 +478,11 @@ def _dress_arm(
         )
         result = optimise_path(w0, probe, rule, opt, on_iteration=on_iteration)
         termination = result.termination
+        # An iteration cut short by an abort never reaches on_iteration; show what it met.
+        cut_short = [d for d in result.detections if d.iteration > result.iterations]
+        for det in cut_short:
+            sink.set_time(iteration=det.iteration)
+            sink.log_detection(det.point, det.force, det.magnitude)
         if result.energies and result.energies[-1] > 0.0 and termination in ("t_max", "converged"):
             _execute(rig, probe, result.final_path)
         elif termination not in ("t_max", "converged"):

@@ -97,7 +97,9 @@ class OptimisationResult:
     energies: list[float]
     """Energy of each iteration 1..T (force units)."""
     detections: list[Detection]
-    """Every resistance, in the order handled."""
+    """Every resistance, in the order handled, including those of an iteration that a probe
+    abort or the waypoint limit cut short (``iteration == iterations + 1``; such an
+    iteration has no energy and no path)."""
     termination: str
     """``converged``, ``t_max``, or the reason a probe aborted (e.g. ``unstable``)."""
     wall_time: float
@@ -226,13 +228,13 @@ def optimise_path(
     termination, message = T_MAX, ""
     energy = math.inf
     t = 0
+    iteration_detections: list[Detection] = []
     try:
         while t < config.t_max and energy > config.tau_energy:
             t += 1
             energy = 0.0
             new_path = [path[0].copy()]
             detection_states = []
-            iteration_detections: list[Detection] = []
             last = len(path) - 2
             for i in range(len(path) - 1):
                 goal = path[i + 1].copy()
@@ -280,13 +282,18 @@ def optimise_path(
             paths.append(path)
             energies.append(energy)
             detections.extend(iteration_detections)
+            done, iteration_detections = iteration_detections, []
             if on_iteration is not None:
-                on_iteration(t, path, energy, iteration_detections)
+                on_iteration(t, path, energy, done)
         if energy <= config.tau_energy:
             termination = CONVERGED
     except ProbeAborted as err:
+        # The resistances met before the abort were real contact; a record without them
+        # would claim the arm aborted before any detection.
+        detections.extend(iteration_detections)
         termination, message = err.reason, str(err)
     except _WaypointLimit:
+        detections.extend(iteration_detections)
         termination = WAYPOINT_LIMIT
         message = f"iteration {t} built a path of more than {config.max_waypoints} waypoints"
 
