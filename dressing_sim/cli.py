@@ -642,11 +642,14 @@ class RegressUpdate:
     """Worker processes (0: one per core)."""
     names: tuple[str, ...] = ()
     """Only these baselines (default: all)."""
+    allow_boundary: bool = False
+    """Write a baseline even when its nudged runs end differently (another iteration count
+    or termination), which any other machine would fail."""
 
     def run(self) -> int:
         from dressing_sim.regress import main_update
 
-        return main_update(self.baselines, self.jobs, self.names or None)
+        return main_update(self.baselines, self.jobs, self.names or None, self.allow_boundary)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -668,6 +671,8 @@ class RegressAdd:
     """Folder to add the file to."""
     jobs: int = 0
     """Worker processes (0: one per core)."""
+    allow_boundary: bool = False
+    """Write it even when its nudged runs end differently (see regress update)."""
 
     def run(self) -> int:
         from dressing_sim.regress import Baseline, main_add
@@ -679,7 +684,7 @@ class RegressAdd:
             perception=self.perception,
             w0_offset=self.w0_offset,
         )
-        return main_add(baseline, self.baselines, self.jobs)
+        return main_add(baseline, self.baselines, self.jobs, self.allow_boundary)
 
 
 @dataclass(frozen=True)

@@ -38,6 +38,18 @@ class DatasetError(DressingSimError):
     """A dataset file is missing, unreadable or malformed."""
 
 
+class BaselineOnBoundary(DressingSimError):
+    """A regression baseline whose nudged runs end differently (another iteration count or
+    termination): it sits on a decision boundary, so any other machine would fail it.
+
+    ``names`` lists the baselines that were not written.
+    """
+
+    def __init__(self, names: Iterable[str], message: str) -> None:
+        self.names = tuple(names)
+        super().__init__(message)
+
+
 class ModelError(DressingSimError):
     """A MuJoCo model could not be built or does not have the expected structure."""
 

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from dressing_sim.dressing.trial import TrialConfig, run_trial
-from dressing_sim.errors import ConfigError, DatasetError
+from dressing_sim.errors import BaselineOnBoundary, ConfigError, DatasetError
 from dressing_sim.io import ensure_dir, save_figure, write_json_atomic
 from dressing_sim.optim.rules import resolve_rule
 from dressing_sim.provenance import machine, versions
@@ -322,19 +322,46 @@ def update(
     jobs: int = 0,
     spread_seeds: Sequence[int] = SPREAD_SEEDS,
     names: Sequence[str] | None = None,
+    allow_boundary: bool = False,
 ) -> list[Path]:
     """Regenerate the baseline files: one JSON per baseline, written atomically.
 
     Runs every baseline at its seed and under each perturbation (``jobs`` processes; 0: one
     per core) and returns the paths written.
+
+    Raises:
+        BaselineOnBoundary: some baselines sit on a decision boundary (see
+            :func:`boundary_reasons`); the others are written, those files are left as they
+            were, unless ``allow_boundary``.
     """
-    return _generate(_select(names, baselines_in(out_dir)), out_dir, jobs, spread_seeds)
+    chosen = _select(names, baselines_in(out_dir))
+    return _generate(chosen, out_dir, jobs, spread_seeds, allow_boundary)
+
+
+def boundary_reasons(doc: dict[str, Any]) -> list[str]:
+    """Why a baseline sits on a decision boundary: per arm, whether its nudged runs (far
+    smaller changes than another seed) change the iteration count or the termination.
+    ``check`` demands both exactly, so such a baseline would fail on any other machine."""
+    out = []
+    for side, arm in doc["arms"].items():
+        nudge = arm["spread"]["nudge"]
+        if nudge["iterations"] != 0:
+            out.append(f"{side}: nudges change the iteration count by up to {nudge['iterations']}")
+        agree, runs = nudge["termination_agrees"].split("/")
+        if agree != runs:
+            out.append(f"{side}: only {agree} of {runs} nudges end the same way")
+    return out
 
 
 def _generate(
-    chosen: Sequence[Baseline], out_dir: Path, jobs: int, spread_seeds: Sequence[int]
+    chosen: Sequence[Baseline],
+    out_dir: Path,
+    jobs: int,
+    spread_seeds: Sequence[int],
+    allow_boundary: bool = False,
 ) -> list[Path]:
-    """Run each baseline's golden and spread trials and write its file."""
+    """Run each baseline's golden and spread trials and write its file (not one on a
+    decision boundary, unless ``allow_boundary``)."""
     out_dir = ensure_dir(Path(out_dir), "out_dir")
     configs = {b.name: baseline_config(b) for b in chosen}
     spreads = {b.name: perturbations(configs[b.name], spread_seeds) for b in chosen}
@@ -344,22 +371,44 @@ def _generate(
         tasks += [(b.name, label, b.user, c) for label, c in spreads[b.name]]
     results = _run_all(tasks, jobs)
     paths = []
+    refused: dict[str, list[str]] = {}
     for b in chosen:
         runs = {label: results[(b.name, label)] for label, _ in spreads[b.name]}
         golden = results[(b.name, "golden")]
+        doc = build_baseline(b, configs[b.name], golden, runs)
+        reasons = boundary_reasons(doc)
+        if reasons and not allow_boundary:
+            refused[b.name] = reasons
+            continue
         path = out_dir / f"{b.name}.json"
-        write_json_atomic(path, build_baseline(b, configs[b.name], golden, runs))
+        write_json_atomic(path, doc)
         paths.append(path)
+    if refused:
+        listing = "; ".join(f"{name} ({', '.join(r)})" for name, r in refused.items())
+        raise BaselineOnBoundary(
+            refused,
+            f"not written, on a decision boundary: {listing}. Pick another seed or W0 offset "
+            "(see experiments/baselines/README.md), or pass --allow-boundary to write it anyway"
+            + (f"; written: {', '.join(p.name for p in paths)}" if paths else ""),
+        )
     return paths
 
 
-def add(baseline: Baseline, out_dir: Path = BASELINE_DIR, *, jobs: int = 0) -> Path:
+def add(
+    baseline: Baseline,
+    out_dir: Path = BASELINE_DIR,
+    *,
+    jobs: int = 0,
+    allow_boundary: bool = False,
+) -> Path:
     """Add a baseline of your own (any built-in user, rule, seed, perception, W0 offset) to the
     folder: its golden run and bands, as ``update`` makes them. Its definition is read back
     from the file, so ``check`` and ``update`` include it from then on.
 
     Raises:
         ConfigError: a field is invalid, or a baseline of that name is already there.
+        BaselineOnBoundary: its nudged runs end differently; nothing is written unless
+            ``allow_boundary``.
     """
     builtin_user(baseline.user)  # InvalidName lists the users
     baseline_config(baseline)  # ConfigError names a bad optimiser, perception or W0 offset
@@ -372,7 +421,7 @@ def add(baseline: Baseline, out_dir: Path = BASELINE_DIR, *, jobs: int = 0) -> P
             "name",
             f"{baseline.name!r} is {where}; regenerate it with `{COMMAND} --names {baseline.name}`",
         )
-    return _generate([baseline], out_dir, jobs, SPREAD_SEEDS)[0]
+    return _generate([baseline], out_dir, jobs, SPREAD_SEEDS, allow_boundary)[0]
 
 
 # ----------------------------------------------------------------------------------- loading
@@ -750,15 +799,27 @@ def main_update(
     out_dir: Path = BASELINE_DIR,
     jobs: int = 0,
     names: Sequence[str] | None = None,
+    allow_boundary: bool = False,
 ) -> int:
-    """``dressing-sim regress update``: regenerate the baseline files and list them."""
-    _describe(update(out_dir, jobs=jobs, names=names))
+    """``dressing-sim regress update``: regenerate the baseline files and list them; 1 when
+    some were not written because they sit on a decision boundary."""
+    try:
+        _describe(update(out_dir, jobs=jobs, names=names, allow_boundary=allow_boundary))
+    except BaselineOnBoundary as err:
+        print(err)
+        return 1
     return 0
 
 
-def main_add(baseline: Baseline, out_dir: Path = BASELINE_DIR, jobs: int = 0) -> int:
+def main_add(
+    baseline: Baseline, out_dir: Path = BASELINE_DIR, jobs: int = 0, allow_boundary: bool = False
+) -> int:
     """``dressing-sim regress add``: write one baseline of your own and describe it."""
-    _describe([add(baseline, out_dir, jobs=jobs)])
+    try:
+        _describe([add(baseline, out_dir, jobs=jobs, allow_boundary=allow_boundary)])
+    except BaselineOnBoundary as err:
+        print(err)
+        return 1
     return 0
 
 
@@ -767,10 +828,9 @@ def _describe(paths: Sequence[Path]) -> None:
         doc = load_baseline(path)
         for side, arm in doc["arms"].items():
             g, t, s = arm["golden"], arm["tolerance"], arm["spread"]
-            flag = "" if s["nudge"]["iterations"] == 0 else "  NUDGES CHANGE THE ITERATION COUNT"
-            agree, runs = s["nudge"]["termination_agrees"].split("/")
-            if agree != runs:
-                flag += "  NUDGES CHANGE THE TERMINATION"
+            flag = ""
+            if any(r.startswith(f"{side}:") for r in boundary_reasons(doc)):
+                flag = "  ON A DECISION BOUNDARY (written with --allow-boundary)"
             if s["nudge"]["peak_wrist"] > 0.5 * s["seeds"]["peak_wrist"]:
                 flag += "  (chaotic: a nudge moves the peak force about as far as a new seed)"
             print(
@@ -794,6 +854,7 @@ __all__ = [
     "add",
     "baseline_config",
     "baselines_in",
+    "boundary_reasons",
     "check",
     "compare",
     "evaluate",

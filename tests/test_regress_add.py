@@ -12,7 +12,7 @@ import pytest
 from dressing_sim import regress
 from dressing_sim.cli import main
 from dressing_sim.dressing.trial import TrialConfig
-from dressing_sim.errors import ConfigError, DatasetError, InvalidName
+from dressing_sim.errors import BaselineOnBoundary, ConfigError, DatasetError, InvalidName
 
 RULE = Path(__file__).resolve().parents[1] / "experiments" / "rules" / "nesterov.py"
 OWN = regress.Baseline(user="user4", optimiser=f"{RULE}:Nesterov", w0_offset=0.1, seed=2)
@@ -118,3 +118,52 @@ def test_a_rule_file_not_found_from_here_names_the_baseline_and_the_folder(
         regress.baselines_in(tmp_path / "baselines")
     message = str(err.value)
     assert str(path) in message and "rules/nesterov.py" in message and str(elsewhere) in message
+
+
+def _boundary_trial(profile: Any, config: TrialConfig) -> dict[str, Any]:
+    """A stand-in for run_trial whose nudged sensor noise adds an iteration."""
+    record = _fake_trial()(profile, config)
+    if config.sensor_noise != 0.3:
+        record["arms"][0] |= {"iterations": 3, "energies": [7.0, 6.0, 0.0]}
+    return record
+
+
+def test_a_baseline_on_a_decision_boundary_is_not_written(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setattr(regress, "run_trial", _boundary_trial)
+    path = tmp_path / f"{OWN.name}.json"
+    with pytest.raises(BaselineOnBoundary, match="iteration count by up to 1") as err:
+        regress.add(OWN, tmp_path, jobs=1)
+    assert err.value.names == (OWN.name,) and "--allow-boundary" in str(err.value)
+    assert not path.exists()
+    assert regress.add(OWN, tmp_path, jobs=1, allow_boundary=True) == path
+
+    cli = tmp_path / "cli"
+    assert regress.main_add(OWN, cli, jobs=1) == 1
+    assert "not written, on a decision boundary" in capsys.readouterr().out
+    assert not (cli / path.name).exists()
+    assert regress.main_add(OWN, cli, jobs=1, allow_boundary=True) == 0
+    assert "ON A DECISION BOUNDARY" in capsys.readouterr().out
+
+
+def test_update_writes_the_others_and_keeps_a_boundary_file_as_it_was(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    folder = tmp_path / "baselines"
+    monkeypatch.setattr(regress, "run_trial", _fake_trial())
+    own = regress.add(OWN, folder, jobs=1)
+    other = regress.Baseline(user="user2", optimiser="sgd", w0_offset=0.1)
+    mine = regress.add(other, folder, jobs=1)
+    before = own.read_bytes()
+
+    def only_own_on_boundary(profile: Any, config: TrialConfig) -> dict[str, Any]:
+        run = _boundary_trial if config.optimiser == OWN.optimiser else _fake_trial(0.5)
+        return run(profile, config)
+
+    monkeypatch.setattr(regress, "run_trial", only_own_on_boundary)
+    with pytest.raises(BaselineOnBoundary) as err:
+        regress.update(folder, jobs=1, names=[OWN.name, other.name])
+    assert err.value.names == (OWN.name,)
+    assert own.read_bytes() == before
+    assert regress.load_baseline(mine)["arms"]["right"]["golden"]["energies"] == [7.5, 0.0]
