@@ -67,3 +67,35 @@ def test_ik_keeps_the_arms_off_the_torso_and_head() -> None:
     assert closest >= config.collision_margin - 0.003
     gripper = ik.endpoint("right")
     assert np.linalg.norm(gripper - head) > m.geom_size[m.geom("person_head_1").id][0]
+
+
+def test_no_ik_step_brings_a_collision_pair_inside_the_margin() -> None:
+    # The collision limit bounds each distance's first-order change; the guard checks the
+    # step itself. Unguarded, some of these approaches took a finger 2 cm closer in one step.
+    scene = build_scene(builtin_user("user4").body, SceneOptions(jacket="coarse"))
+    config = MotionConfig()
+    ik = RobotIK(scene, config)
+    m, d = ik.model, ik.configuration.data
+    pairs = ik.collision.geom_id_pairs
+    q0, left = ik.configuration.q.copy(), ik.endpoint("left")
+    shoulders = scene.data.geom_xpos[scene.model.geom("human/shoulders").id].copy()
+    rng = np.random.default_rng(1)
+
+    def distances() -> np.ndarray:
+        return np.array([mujoco.mj_geomDistance(m, d, a, b, 0.2, None) for a, b in pairs])
+
+    worst = 0.0
+    for _ in range(12):
+        ik.configuration.update(q0.copy())
+        aim = shoulders + rng.uniform([-0.15, -0.25, -0.05], [0.15, 0.25, 0.25])
+        start = ik.endpoint("right")
+        before = distances()
+        for k in range(200):
+            ik.step({"right": start + (aim - start) * min(1.0, (k + 1) / 150), "left": left})
+            after = distances()
+            inside = after < config.collision_margin
+            if inside.any():
+                worst = max(worst, float((before - after)[inside].max()))
+            before = after
+    assert worst <= 1e-4
+    assert ik.guard_scalings > 0  # these approaches do need it

@@ -113,6 +113,10 @@ class RobotIK:
             self.collision,
         ]
         self._mounts = {s: m.body(f"{s}_upper_shoulder").id for s in SIDES}
+        self._pairs = np.array(self.collision.geom_id_pairs, dtype=int).reshape(-1, 2)
+        self._trial_data = mujoco.MjData(m)
+        self.guard_scalings = 0
+        """IK steps the collision guard shortened or cancelled (see ``_guarded``)."""
         self.solve_time = 0.0
         """Seconds spent in IK since construction (for the benchmark's split)."""
 
@@ -254,11 +258,58 @@ class RobotIK:
             raise Unreachable(f"IK found no feasible joint velocity: {err}") from None
         if not np.all(np.isfinite(velocity)):
             raise Unreachable("IK returned a non-finite joint velocity")
-        self.configuration.integrate_inplace(velocity, dt)
+        self.configuration.integrate_inplace(self._guarded(velocity, dt), dt)
         ctrl = self._scene.data.ctrl
         for side in SIDES:
             ctrl[self._actuators[side]] = self.configuration.q[self._arm_qidx[side]]
         self.solve_time += time.perf_counter() - t0
+
+    def _guarded(self, velocity: np.ndarray, dt: float) -> np.ndarray:
+        """``velocity``, scaled back (halved up to four times, then zero) until the step it
+        makes leaves no collision pair closer than the margin, or closer than it already was.
+
+        The ``CollisionAvoidanceLimit`` bounds each distance's first-order change only. Near
+        a box's corner a rotation at the velocity limit can break that bound: traced in a
+        trial, one 10 ms step took a finger from 2.1 cm off the person's shoulders to 1.6 mm
+        inside them, and the position actuators then drove the real finger there (30 N).
+        """
+        m, now = self.model, self.configuration.data
+        margin = self.config.collision_margin
+        reach = self.collision.collision_detection_distance
+        a, b = self._pairs[:, 0], self._pairs[:, 1]
+        # Bounding spheres: a pair farther apart than this cannot reach the margin in a tick.
+        gap = (
+            np.linalg.norm(now.geom_xpos[a] - now.geom_xpos[b], axis=1)
+            - m.geom_rbound[a]
+            - m.geom_rbound[b]
+        )
+        near = self._pairs[gap <= reach]
+        if not len(near):
+            return velocity
+        fromto = np.zeros(6)
+        trial = self._trial_data
+        before: np.ndarray | None = None
+        for k in range(5):
+            step = velocity * 0.5**k
+            trial.qpos[:] = self.configuration.integrate(step, dt)
+            mujoco.mj_kinematics(m, trial)
+            after = np.array(
+                [mujoco.mj_geomDistance(m, trial, i, j, reach, fromto) for i, j in near]
+            )
+            close = after < margin
+            if not close.any():
+                break
+            if before is None:
+                before = np.array(
+                    [mujoco.mj_geomDistance(m, now, i, j, reach, fromto) for i, j in near]
+                )
+            if np.all(after[close] >= before[close] - 1e-4):
+                break
+        else:
+            step = np.zeros_like(velocity)
+        if k:
+            self.guard_scalings += 1
+        return step
 
 
 def _arm_collision_geoms(model: mujoco.MjModel, side: str) -> list[int]:
