@@ -70,8 +70,9 @@ def test_ik_keeps_the_arms_off_the_torso_and_head() -> None:
 
 
 def test_no_ik_step_brings_a_collision_pair_inside_the_margin() -> None:
-    # The collision limit bounds each distance's first-order change; the guard checks the
-    # step itself. Unguarded, some of these approaches took a finger 2 cm closer in one step.
+    # mink's own limit bounds a step by a velocity (gain * gap / dt): on these approaches it let
+    # a pair go 7.9 mm inside the margin in one step. In step units what is left is the
+    # first-order error (0.35 mm here).
     scene = build_scene(builtin_user("user4").body, SceneOptions(jacket="coarse"))
     config = MotionConfig()
     ik = RobotIK(scene, config)
@@ -97,5 +98,4 @@ def test_no_ik_step_brings_a_collision_pair_inside_the_margin() -> None:
             if inside.any():
                 worst = max(worst, float((before - after)[inside].max()))
             before = after
-    assert worst <= 1e-4
-    assert ik.guard_scalings > 0  # these approaches do need it
+    assert worst <= 1e-3

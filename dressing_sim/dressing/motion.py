@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import mink
 import mujoco
 import numpy as np
+from mink.limits import Constraint
 
 from dressing_sim._checks import real
 from dressing_sim.errors import ProbeAborted
@@ -60,6 +61,23 @@ class MotionConfig:
         return self.speed / self.control_rate
 
 
+class StepCollisionLimit(mink.CollisionAvoidanceLimit):
+    """mink's collision avoidance with its bound in the units of mink's QP.
+
+    The QP's variable is the step ``dq = v * dt`` (``VelocityLimit`` bounds it by
+    ``v_max * dt``), but ``CollisionAvoidanceLimit`` bounds a distance's decrease by
+    ``gain * (d - d_min) / dt``, a velocity. At 100 Hz that let one step close 85 times the
+    remaining gap: an arm ran into the margin at full speed and overshot it by up to a whole
+    step. Traced in a trial: a finger went from 2.1 cm off the person's shoulders to 1.6 mm
+    inside them in one 10 ms step. Times ``dt``, each step closes at most ``gain`` of the gap.
+    """
+
+    def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> Constraint:
+        c = super().compute_qp_inequalities(configuration, dt)
+        assert c.G is not None and c.h is not None
+        return Constraint(G=c.G, h=c.h * dt)
+
+
 class Unreachable(ProbeAborted):
     """A gripper target is not finite or is out of the robot's reach."""
 
@@ -98,7 +116,7 @@ class RobotIK:
         speeds = {f"{s}_{j}": JOINT_SPEED[j[0]] for s in SIDES for j in ARM_JOINTS}
         arm_geoms = {s: _arm_collision_geoms(m, s) for s in SIDES}
         obstacles: list[int | str] = [*person, *_body_collision_geoms(m)]
-        self.collision = mink.CollisionAvoidanceLimit(
+        self.collision = StepCollisionLimit(
             m,
             [
                 (arm_geoms["right"], arm_geoms["left"]),
@@ -113,10 +131,6 @@ class RobotIK:
             self.collision,
         ]
         self._mounts = {s: m.body(f"{s}_upper_shoulder").id for s in SIDES}
-        self._pairs = np.array(self.collision.geom_id_pairs, dtype=int).reshape(-1, 2)
-        self._trial_data = mujoco.MjData(m)
-        self.guard_scalings = 0
-        """IK steps the collision guard shortened or cancelled (see ``_guarded``)."""
         self.solve_time = 0.0
         """Seconds spent in IK since construction (for the benchmark's split)."""
 
@@ -258,58 +272,11 @@ class RobotIK:
             raise Unreachable(f"IK found no feasible joint velocity: {err}") from None
         if not np.all(np.isfinite(velocity)):
             raise Unreachable("IK returned a non-finite joint velocity")
-        self.configuration.integrate_inplace(self._guarded(velocity, dt), dt)
+        self.configuration.integrate_inplace(velocity, dt)
         ctrl = self._scene.data.ctrl
         for side in SIDES:
             ctrl[self._actuators[side]] = self.configuration.q[self._arm_qidx[side]]
         self.solve_time += time.perf_counter() - t0
-
-    def _guarded(self, velocity: np.ndarray, dt: float) -> np.ndarray:
-        """``velocity``, scaled back (halved up to four times, then zero) until the step it
-        makes leaves no collision pair closer than the margin, or closer than it already was.
-
-        The ``CollisionAvoidanceLimit`` bounds each distance's first-order change only. Near
-        a box's corner a rotation at the velocity limit can break that bound: traced in a
-        trial, one 10 ms step took a finger from 2.1 cm off the person's shoulders to 1.6 mm
-        inside them, and the position actuators then drove the real finger there (30 N).
-        """
-        m, now = self.model, self.configuration.data
-        margin = self.config.collision_margin
-        reach = self.collision.collision_detection_distance
-        a, b = self._pairs[:, 0], self._pairs[:, 1]
-        # Bounding spheres: a pair farther apart than this cannot reach the margin in a tick.
-        gap = (
-            np.linalg.norm(now.geom_xpos[a] - now.geom_xpos[b], axis=1)
-            - m.geom_rbound[a]
-            - m.geom_rbound[b]
-        )
-        near = self._pairs[gap <= reach]
-        if not len(near):
-            return velocity
-        fromto = np.zeros(6)
-        trial = self._trial_data
-        before: np.ndarray | None = None
-        for k in range(5):
-            step = velocity * 0.5**k
-            trial.qpos[:] = self.configuration.integrate(step, dt)
-            mujoco.mj_kinematics(m, trial)
-            after = np.array(
-                [mujoco.mj_geomDistance(m, trial, i, j, reach, fromto) for i, j in near]
-            )
-            close = after < margin
-            if not close.any():
-                break
-            if before is None:
-                before = np.array(
-                    [mujoco.mj_geomDistance(m, now, i, j, reach, fromto) for i, j in near]
-                )
-            if np.all(after[close] >= before[close] - 1e-4):
-                break
-        else:
-            step = np.zeros_like(velocity)
-        if k:
-            self.guard_scalings += 1
-        return step
 
 
 def _arm_collision_geoms(model: mujoco.MjModel, side: str) -> list[int]:
