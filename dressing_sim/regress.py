@@ -103,11 +103,12 @@ BASELINES: tuple[Baseline, ...] = (
     Baseline(user="user4", optimiser="adam"),
     Baseline(user="user1", optimiser="sgd"),
     Baseline(user="user4", optimiser="sgd"),
-    Baseline(user="user4", optimiser="adam", perception="vision"),
+    # Seed 1: at seed 0 nudges change the termination (experiments/baselines/README.md).
+    Baseline(user="user4", optimiser="adam", perception="vision", seed=1),
     # Aborts in its first iteration since IK keeps the gripper off the torso: guards that path.
     Baseline(user="user1", optimiser="adam", w0_offset=0.10),
-    # Meets one resistance and converges: the steady curve with resistance in it.
-    Baseline(user="user6", optimiser="adam", w0_offset=0.08),
+    # Meets one resistance, then aborts: the steady curve with a resistance in it.
+    Baseline(user="user6", optimiser="adam", w0_offset=0.08, seed=1),
 )
 BASELINE_NAMES: tuple[str, ...] = tuple(b.name for b in BASELINES)
 

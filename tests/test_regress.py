@@ -226,7 +226,7 @@ def test_committed_baselines_are_well_formed() -> None:
 # ------------------------------------------------------------------------------ real physics
 
 PHYSICS_BASELINE = "user1-adam"
-RESISTING_BASELINE = "user6-adam-low8cm"
+RESISTING_BASELINE = "user6-adam-low8cm-seed1"
 """W0 8 cm below the arm: its golden curve has a resistance, so tau_f decides it."""
 STALE = f"are the golden curves stale? run `{regress.COMMAND}`"
 
