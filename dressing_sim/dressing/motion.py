@@ -74,7 +74,8 @@ class StepCollisionLimit(mink.CollisionAvoidanceLimit):
 
     def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> Constraint:
         c = super().compute_qp_inequalities(configuration, dt)
-        assert c.G is not None and c.h is not None
+        if c.h is None:
+            return c
         return Constraint(G=c.G, h=c.h * dt)
 
 
