@@ -275,7 +275,13 @@ def test_check_fails_with_a_force_threshold_above_the_resistance(tmp_path: Path)
     above = right["peak_wrist"] + 0.5
 
     def raised(config: TrialConfig) -> TrialConfig:
-        return replace(config, force=replace(config.force, threshold=above))
+        # tau_f must stay under the warn tier, which only records snags; lift it alongside.
+        warn = max(config.safety.warn, above + 1.0)
+        return replace(
+            config,
+            force=replace(config.force, threshold=above),
+            safety=replace(config.safety, warn=warn),
+        )
 
     report = regress.check(out=tmp_path, names=[RESISTING_BASELINE], jobs=1, config_override=raised)
     assert not report.ok, report.text
