@@ -827,10 +827,11 @@ def main_add(
 def _describe(paths: Sequence[Path]) -> None:
     for path in paths:
         doc = load_baseline(path)
+        on_boundary = {r.split(":")[0] for r in boundary_reasons(doc)}
         for side, arm in doc["arms"].items():
             g, t, s = arm["golden"], arm["tolerance"], arm["spread"]
             flag = ""
-            if any(r.startswith(f"{side}:") for r in boundary_reasons(doc)):
+            if side in on_boundary:
                 flag = "  ON A DECISION BOUNDARY (written with --allow-boundary)"
             if s["nudge"]["peak_wrist"] > 0.5 * s["seeds"]["peak_wrist"]:
                 flag += "  (chaotic: a nudge moves the peak force about as far as a new seed)"
