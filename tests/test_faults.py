@@ -99,8 +99,8 @@ def test_random_users_stay_finite_in_range_and_safe(seed: int) -> None:
 
 
 def test_an_abort_after_a_detection_keeps_the_detection() -> None:
-    # user6 from 8 cm below its arm meets its first resistance at 12.3 s of simulated time
-    # (the regression baseline user6-adam-low8cm); the push comes after it, in iteration 1.
+    # user6 from 8 cm below its arm (seed 0, Adam) meets its first resistance at 12.3 s of
+    # simulated time; the push comes after it, in iteration 1.
     config = TrialConfig(
         jacket="coarse",
         perception="truth",
