@@ -57,6 +57,21 @@ def test_deterministic_for_a_seed(two: MovementSpace) -> None:
     assert again.bic == two.bic
 
 
+def test_same_fit_on_any_number_of_threads(two: MovementSpace) -> None:
+    # The fit runs on one BLAS / OpenMP thread (for speed); the result must be the one
+    # sklearn gives on however many threads this machine has.
+    from sklearn.mixture import GaussianMixture
+
+    from dressing_sim.vision.movement import N_INIT
+
+    gmm = GaussianMixture(
+        n_components=2, covariance_type="full", n_init=N_INIT, random_state=1, reg_covar=1e-6
+    ).fit(_two_clusters())
+    assert np.array_equal(gmm.weights_, two.weights)
+    assert np.array_equal(gmm.means_, two.means)
+    assert np.array_equal(gmm.covariances_, two.covariances)
+
+
 def test_json_round_trip(two: MovementSpace, tmp_path: Path) -> None:
     path = tmp_path / "space.json"
     two.save_json(path)

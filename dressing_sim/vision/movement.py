@@ -165,6 +165,7 @@ def fit_movement_space(
             ``max_components`` / ``seed`` out of range.
     """
     from sklearn.mixture import GaussianMixture  # heavy import, only when fitting
+    from threadpoolctl import threadpool_limits
 
     x = _check_points(points)
     if isinstance(max_components, bool) or not isinstance(max_components, (int, np.integer)):
@@ -181,18 +182,21 @@ def fit_movement_space(
 
     best: Any = None
     bic: dict[int, float] = {}
-    for k in range(1, k_max + 1):
-        gmm = GaussianMixture(
-            n_components=k,
-            covariance_type="full",
-            n_init=N_INIT,
-            random_state=int(seed),
-            reg_covar=1e-6,  # m^2: keeps a flat cluster's covariance invertible (1 mm)
-        )
-        gmm.fit(x)
-        bic[k] = float(gmm.bic(x))
-        if best is None or bic[k] < bic[best.n_components]:
-            best = gmm
+    # One BLAS / OpenMP thread: on these tiny (N, 3) problems OpenBLAS's threads gain nothing,
+    # and when another process holds the other core (`--jobs`) the fit took 10x as long.
+    with threadpool_limits(limits=1):
+        for k in range(1, k_max + 1):
+            gmm = GaussianMixture(
+                n_components=k,
+                covariance_type="full",
+                n_init=N_INIT,
+                random_state=int(seed),
+                reg_covar=1e-6,  # m^2: keeps a flat cluster's covariance invertible (1 mm)
+            )
+            gmm.fit(x)
+            bic[k] = float(gmm.bic(x))
+            if best is None or bic[k] < bic[best.n_components]:
+                best = gmm
     return MovementSpace(
         weights=np.asarray(best.weights_, dtype=np.float64).copy(),
         means=np.asarray(best.means_, dtype=np.float64).copy(),
