@@ -343,14 +343,22 @@ def boundary_reasons(doc: dict[str, Any]) -> list[str]:
     """Why a baseline sits on a decision boundary: per arm, whether its nudged runs (far
     smaller changes than another seed) change the iteration count or the termination.
     ``check`` demands both exactly, so such a baseline would fail on any other machine."""
-    out = []
+    return [f"{side}: {why}" for side, whys in _boundary_by_arm(doc).items() for why in whys]
+
+
+def _boundary_by_arm(doc: dict[str, Any]) -> dict[str, list[str]]:
+    # The reasons of boundary_reasons, keyed by arm (arms on no boundary are left out).
+    out: dict[str, list[str]] = {}
     for side, arm in doc["arms"].items():
         nudge = arm["spread"]["nudge"]
+        whys = []
         if nudge["iterations"] != 0:
-            out.append(f"{side}: nudges change the iteration count by up to {nudge['iterations']}")
+            whys.append(f"nudges change the iteration count by up to {nudge['iterations']}")
         agree, runs = nudge["termination_agrees"].split("/")
         if agree != runs:
-            out.append(f"{side}: only {agree} of {runs} nudges end the same way")
+            whys.append(f"only {agree} of {runs} nudges end the same way")
+        if whys:
+            out[side] = whys
     return out
 
 
@@ -827,7 +835,7 @@ def main_add(
 def _describe(paths: Sequence[Path]) -> None:
     for path in paths:
         doc = load_baseline(path)
-        on_boundary = {r.split(":")[0] for r in boundary_reasons(doc)}
+        on_boundary = _boundary_by_arm(doc)
         for side, arm in doc["arms"].items():
             g, t, s = arm["golden"], arm["tolerance"], arm["spread"]
             flag = ""
