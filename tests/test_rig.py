@@ -5,7 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from dressing_sim.dressing.motion import MotionConfig, RobotIK, _arm_collision_geoms
+from dressing_sim.dressing.motion import MotionConfig, RobotIK, arm_collision_geoms
 from dressing_sim.dressing.person import PersonFollower
 from dressing_sim.dressing.trial import TrialConfig, grip_offset, make_rig
 from dressing_sim.scene.compose import SceneOptions, build_scene
@@ -53,7 +53,7 @@ def test_ik_keeps_the_arms_off_the_torso_and_head() -> None:
     m = ik.model
     person = {g for g in range(m.ngeom) if m.geom(g).name.startswith("person_")}
     pairs = [p for p in ik.collision.geom_id_pairs if person & set(p)]
-    arm = set(_arm_collision_geoms(m, "right"))
+    arm = set(arm_collision_geoms(m, "right"))
     assert {g for p in pairs for g in p} >= person  # every torso and head geom is avoided
     assert arm & {g for p in pairs for g in p}
     # Aim the right gripper at the centre of the head, from behind, for 3 s of control ticks.

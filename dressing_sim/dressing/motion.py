@@ -115,7 +115,7 @@ class RobotIK:
         self.posture = mink.PostureTask(m, cost=1e-3)
         self.posture.set_target(self.configuration.q.copy())
         speeds = {f"{s}_{j}": JOINT_SPEED[j[0]] for s in SIDES for j in ARM_JOINTS}
-        arm_geoms = {s: _arm_collision_geoms(m, s) for s in SIDES}
+        arm_geoms = {s: arm_collision_geoms(m, s) for s in SIDES}
         obstacles: list[int | str] = [*person, *_body_collision_geoms(m)]
         self.collision = StepCollisionLimit(
             m,
@@ -280,7 +280,7 @@ class RobotIK:
         self.solve_time += time.perf_counter() - t0
 
 
-def _arm_collision_geoms(model: mujoco.MjModel, side: str) -> list[int]:
+def arm_collision_geoms(model: mujoco.MjModel, side: str) -> list[int]:
     """Collision geoms of one arm, from the upper shoulder down to the fingers."""
     root = model.body(f"{side}_upper_shoulder").id
     out = []
@@ -297,7 +297,7 @@ def _arm_collision_geoms(model: mujoco.MjModel, side: str) -> list[int]:
 
 def _body_collision_geoms(model: mujoco.MjModel) -> list[int]:
     """Collision geoms of the robot's torso, head and pedestal (not on either arm)."""
-    arms = set(_arm_collision_geoms(model, "right")) | set(_arm_collision_geoms(model, "left"))
+    arms = set(arm_collision_geoms(model, "right")) | set(arm_collision_geoms(model, "left"))
     return [
         g
         for g in range(model.ngeom)
