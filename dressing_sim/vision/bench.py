@@ -2,12 +2,16 @@
 
 Prints the median wall time per depth image (ray casting, with the jacket), per feature
 extraction (against the plain formula, as a ratio measured in the same run), and per pose
-estimate (forest prediction + joint extraction) over several runs, single-threaded.
+estimate (forest prediction + joint extraction) over several runs, single-threaded; and the
+movement-space fit on one BLAS thread against the libraries' default thread count (a ratio
+measured in the same run), optionally with another process spinning (``--busy``), as under
+``--jobs``.
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
 import statistics
 import time
@@ -25,6 +29,7 @@ from dressing_sim.vision.forest import (
     prepared_depth,
     randomise_scene,
 )
+from dressing_sim.vision.movement import N_INIT, MovementSpace, fit_movement_space
 from dressing_sim.vision.pose import PoseEstimator
 
 
@@ -91,11 +96,68 @@ def feature_speedup(
     return statistics.median(fast), statistics.median(ratios), len(rows)
 
 
+def _spin() -> None:
+    while True:
+        pass
+
+
+def _fit_default_threads(points: np.ndarray, max_components: int) -> list[np.ndarray]:
+    # fit_movement_space's fits, without its thread limit.
+    from sklearn.mixture import GaussianMixture
+
+    out = []
+    for k in range(1, max_components + 1):
+        gmm = GaussianMixture(
+            n_components=k, covariance_type="full", n_init=N_INIT, random_state=0, reg_covar=1e-6
+        ).fit(points)
+        out.append(gmm.means_)
+    return out
+
+
+def movement_fit_speedup(runs: int, busy: bool) -> tuple[float, float, float]:
+    """Median time of :func:`fit_movement_space` on 60 hand positions (s), the median time
+    of the same fits on the default thread count, and the median ratio (alternating runs).
+    With ``busy`` another process spins on a core meanwhile. Checks the fits are equal."""
+    rng = np.random.default_rng(0)
+    points = np.vstack(
+        [
+            rng.normal([0.45, -0.25, 0.95], 0.03, size=(40, 3)),
+            rng.normal([0.30, -0.45, 1.25], 0.03, size=(20, 3)),
+        ]
+    )
+    k_max = 6
+    space: MovementSpace = fit_movement_space(points, max_components=k_max, seed=0)
+    if not any(np.array_equal(m, space.means) for m in _fit_default_threads(points, k_max)):
+        raise AssertionError("the one-thread fit differs from the default-thread fit")
+    spinner = multiprocessing.Process(target=_spin, daemon=True) if busy else None
+    if spinner is not None:
+        spinner.start()
+    try:
+        one, default, ratios = [], [], []
+        for _ in range(runs):
+            t0 = time.perf_counter()
+            _fit_default_threads(points, k_max)
+            t1 = time.perf_counter()
+            fit_movement_space(points, max_components=k_max, seed=0)
+            t2 = time.perf_counter()
+            one.append(t2 - t1)
+            default.append(t1 - t0)
+            ratios.append((t1 - t0) / (t2 - t1))
+    finally:
+        if spinner is not None:
+            spinner.terminate()
+            spinner.join()
+    return statistics.median(one), statistics.median(default), statistics.median(ratios)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     parser.add_argument("--runs", type=int, default=20, help="timed runs per measurement")
     parser.add_argument("--width", type=int, default=160, help="image width (pixels)")
     parser.add_argument("--height", type=int, default=120, help="image height (pixels)")
+    parser.add_argument(
+        "--busy", action="store_true", help="time the movement-space fit beside a spinning process"
+    )
     args = parser.parse_args(argv)
     os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core, as the requirement states
     camera = CameraConfig(width=args.width, height=args.height)
@@ -117,6 +179,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     print(f"forest labels: {1e3 * t_pred:7.1f} ms (features + trees)")
     print(f"pose estimate: {1e3 * t_pose:7.1f} ms (labels + joints)")
+    runs = max(3, args.runs // 4)
+    t_one, t_default, ratio = movement_fit_speedup(runs, args.busy)
+    print(
+        f"movement fit:  {1e3 * t_one:7.1f} ms on one thread, {1e3 * t_default:.1f} ms on the "
+        f"default threads ({ratio:.1f}x; same fit; median of {runs}"
+        + (", beside a spinning process)" if args.busy else ")")
+    )
     return 0
 
 
