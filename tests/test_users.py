@@ -111,6 +111,35 @@ def test_builtins_are_distinct() -> None:
     assert [p.name for p in BUILTINS] == list(USER_NAMES)
 
 
+# experiments/profiles/user5-*.toml: user5 with one trait changed each (README, "Update rules
+# from a perception error the force can see"). The comparison means something only if each
+# file changes what it says and nothing else.
+USER5_VARIANTS = {
+    "user5-abd": {("reach", "right")},
+    "user5-traj4": {("trajectory", "right")},
+    "user5-soft": {
+        ("body", k) for k in ("shoulder_stiffness", "elbow_stiffness", "wrist_stiffness")
+    },
+    "user5-ext": {("reach", "right"), ("body", "shoulder_flex_range")},
+    "user5-small": {("body", "stature"), ("body", "mass")},
+}
+
+
+@pytest.mark.parametrize("name", sorted(USER5_VARIANTS))
+def test_user5_variants_change_one_trait(name: str) -> None:
+    root = Path(__file__).resolve().parents[1]
+    variant = load_profile(root / "experiments" / "profiles" / f"{name}.toml").to_dict()
+    base = builtin_user("user5").to_dict()
+    changed = {
+        (section, key)
+        for section in ("body", "reach", "trajectory")
+        for key in set(base[section]) | set(variant[section])
+        if base[section].get(key) != variant[section].get(key)
+    }
+    assert changed == USER5_VARIANTS[name]
+    assert variant["user"]["name"] == name
+
+
 def test_builtin_trajectory_characters() -> None:
     still = builtin_user("user2").trajectory["right"]
     assert all(v == 0.0 for s in np.linspace(0, 1, 11) for v in still.at(s).values())
