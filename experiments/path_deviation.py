@@ -1,0 +1,97 @@
+"""How far whole paths lie from the ground-truth path, not only their waypoints (evaluation only).
+
+    .venv/bin/python experiments/path_deviation.py results/table2 results/compare-low10
+
+The paper's error sums distances over the final waypoints, and every detection adds one, so
+it mixes how far the path is with how many points it has. This samples each path every
+``--spacing`` (1 cm) along its length and takes the mean distance of the samples to the arm's
+ground-truth polyline, for W0 and for the final path. Only arms whose path changed are
+counted; per run and optimiser it prints how many moved closer and the medians (m). The
+README quotes these figures beside the per-waypoint ones (What the physics does; From a
+perception error).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from dressing_sim.dressing.experiment import TRIALS_FILE, read_trials
+
+
+def sample_polyline(points: np.ndarray, spacing: float) -> np.ndarray:
+    """Points along the polyline ``points`` (n, 3), at most ``spacing`` apart, ends included."""
+    out = [points[:1]]
+    for a, b in itertools.pairwise(points):
+        n = max(1, int(np.ceil(np.linalg.norm(b - a) / spacing)))
+        t = np.arange(1, n + 1)[:, None] / n
+        out.append(a + t * (b - a))
+    return np.vstack(out)
+
+
+def distances_to_polyline(points: np.ndarray, line: np.ndarray) -> np.ndarray:
+    """Distance of each of ``points`` (m, 3) to the polyline ``line`` (n, 3)."""
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    rel = points[:, None, :] - a[None, :, :]  # (m, n-1, 3)
+    t = np.clip(np.einsum("mki,ki->mk", rel, ab) / np.maximum((ab * ab).sum(1), 1e-12), 0, 1)
+    nearest = a[None] + t[..., None] * ab[None]
+    return np.asarray(np.linalg.norm(points[:, None, :] - nearest, axis=2).min(axis=1))
+
+
+def mean_deviation(path: np.ndarray, truth: np.ndarray, spacing: float) -> float:
+    """Mean distance (m) of ``path``, sampled every ``spacing`` along it, to ``truth``."""
+    return float(distances_to_polyline(sample_polyline(path, spacing), truth).mean())
+
+
+def deviations(
+    run: Path, spacing: float, show_arms: bool = False
+) -> dict[str, list[tuple[float, float]]]:
+    """Per optimiser: (W0, final) mean deviation of every arm whose path changed; with
+    ``show_arms`` each such arm is printed beside the paper's per-waypoint error."""
+    out: dict[str, list[tuple[float, float]]] = defaultdict(list)
+    for record in read_trials(run / TRIALS_FILE):
+        for arm in record["arms"]:
+            initial = np.asarray(arm["initial_path"], dtype=float)
+            final = np.asarray(arm["final_path"], dtype=float)
+            if initial.shape == final.shape and np.array_equal(initial, final):
+                continue
+            truth = np.asarray(arm["truth"], dtype=float)
+            pair = (mean_deviation(initial, truth, spacing), mean_deviation(final, truth, spacing))
+            out[record["optimiser"]].append(pair)
+            if show_arms:
+                print(
+                    f"  {record['user']} seed {record['seed']} {arm['side']} "
+                    f"{record['optimiser']} ({arm['termination']}): along the path "
+                    f"{pair[0]:.3f} -> {pair[1]:.3f} m; per waypoint "
+                    f"{arm['error_initial']['mean']:.3f} -> {arm['error_final']['mean']:.3f} m"
+                )
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", type=Path, nargs="+", help="dress or experiment output folders")
+    parser.add_argument("--spacing", type=float, default=0.01, help="sample spacing (m)")
+    parser.add_argument("--arms", action="store_true", help="print every changed arm too")
+    args = parser.parse_args()
+    for run in args.runs:
+        per_rule = deviations(run, args.spacing, args.arms)
+        if not per_rule:
+            print(f"{run}: no path changed")
+            continue
+        for rule, pairs in sorted(per_rule.items()):
+            d = np.array(pairs)
+            closer = int((d[:, 1] < d[:, 0]).sum())
+            print(
+                f"{run} {rule}: {len(d)} paths changed, {closer} closer along their length; "
+                f"median mean deviation {np.median(d[:, 0]):.3f} -> {np.median(d[:, 1]):.3f} m"
+            )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,51 @@
+"""experiments/path_deviation.py: sampling along a path and the distance to the true path."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+import pytest
+
+
+@pytest.fixture(scope="module")
+def dev() -> ModuleType:
+    path = Path(__file__).resolve().parents[1] / "experiments" / "path_deviation.py"
+    spec = importlib.util.spec_from_file_location("path_deviation", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_samples_keep_the_ends_and_the_spacing(dev: ModuleType) -> None:
+    line = np.array([[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.3, 0.25, 0.1]])
+    s = dev.sample_polyline(line, 0.01)
+    assert np.array_equal(s[0], line[0]) and np.allclose(s[-1], line[-1])
+    assert np.linalg.norm(np.diff(s, axis=0), axis=1).max() <= 0.01 + 1e-12
+    assert np.allclose(dev.distances_to_polyline(s, line), 0.0, atol=1e-12)
+    assert any(np.allclose(p, line[1]) for p in s)  # corners are kept
+
+
+def test_distances_by_hand(dev: ModuleType) -> None:
+    line = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    pts = np.array([[0.5, 0.3, 0.0], [-0.4, 0.0, 0.3], [1.0, 0.0, -0.2]])
+    np.testing.assert_allclose(dev.distances_to_polyline(pts, line), [0.3, 0.5, 0.2])
+
+
+def test_a_parallel_path_deviates_by_its_offset(dev: ModuleType) -> None:
+    truth = np.array([[0.0, 0.0, 0.0], [0.2, 0.0, 0.0], [0.4, 0.1, 0.0]])
+    assert dev.mean_deviation(truth + np.array([0.0, 0.0, 0.05]), truth, 0.01) == pytest.approx(
+        0.05
+    )
+
+
+def test_waypoints_on_the_truth_do_not_make_the_path_true(dev: ModuleType) -> None:
+    # The diagonal of an L has both waypoints on the L (the paper's error: 0) and lies
+    # min(t, 1 - t) from it, 0.25 m on average.
+    truth = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]])
+    path = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 0.0]])
+    assert np.allclose(dev.distances_to_polyline(path, truth), 0.0)
+    assert dev.mean_deviation(path, truth, 0.001) == pytest.approx(0.25, abs=1e-3)
