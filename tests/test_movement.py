@@ -13,6 +13,7 @@ from dressing_sim.vision.movement import (
     MovementSpace,
     choose_start,
     fit_movement_space,
+    mixture_model,
     plot_movement_space,
 )
 
@@ -60,13 +61,7 @@ def test_deterministic_for_a_seed(two: MovementSpace) -> None:
 def test_same_fit_on_any_number_of_threads(two: MovementSpace) -> None:
     # The fit runs on one BLAS / OpenMP thread (for speed); the result must be the one
     # sklearn gives on however many threads this machine has.
-    from sklearn.mixture import GaussianMixture
-
-    from dressing_sim.vision.movement import N_INIT
-
-    gmm = GaussianMixture(
-        n_components=2, covariance_type="full", n_init=N_INIT, random_state=1, reg_covar=1e-6
-    ).fit(_two_clusters())
+    gmm = mixture_model(2, 1).fit(_two_clusters())
     assert np.array_equal(gmm.weights_, two.weights)
     assert np.array_equal(gmm.means_, two.means)
     assert np.array_equal(gmm.covariances_, two.covariances)

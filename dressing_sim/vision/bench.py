@@ -3,7 +3,7 @@
 Prints the median wall time per depth image (ray casting, with the jacket), per feature
 extraction (against the plain formula, as a ratio measured in the same run), and per pose
 estimate (forest prediction + joint extraction) over several runs, single-threaded; and the
-movement-space fit on one BLAS thread against the libraries' default thread count (a ratio
+movement-space fit on one BLAS thread against OpenBLAS's default thread count (a ratio
 measured in the same run), optionally with another process spinning (``--busy``), as under
 ``--jobs``.
 """
@@ -29,7 +29,7 @@ from dressing_sim.vision.forest import (
     prepared_depth,
     randomise_scene,
 )
-from dressing_sim.vision.movement import N_INIT, MovementSpace, fit_movement_space
+from dressing_sim.vision.movement import MovementSpace, fit_movement_space, mixture_model
 from dressing_sim.vision.pose import PoseEstimator
 
 
@@ -102,16 +102,9 @@ def _spin() -> None:
 
 
 def _fit_default_threads(points: np.ndarray, max_components: int) -> list[np.ndarray]:
-    # fit_movement_space's fits, without its thread limit.
-    from sklearn.mixture import GaussianMixture
-
-    out = []
-    for k in range(1, max_components + 1):
-        gmm = GaussianMixture(
-            n_components=k, covariance_type="full", n_init=N_INIT, random_state=0, reg_covar=1e-6
-        ).fit(points)
-        out.append(gmm.means_)
-    return out
+    # fit_movement_space's fits without its thread limit (and without the BIC, so if anything
+    # this side does less work).
+    return [mixture_model(k, 0).fit(points).means_ for k in range(1, max_components + 1)]
 
 
 def movement_fit_speedup(runs: int, busy: bool) -> tuple[float, float, float]:
@@ -182,8 +175,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     runs = max(3, args.runs // 4)
     t_one, t_default, ratio = movement_fit_speedup(runs, args.busy)
     print(
-        f"movement fit:  {1e3 * t_one:7.1f} ms on one thread, {1e3 * t_default:.1f} ms on the "
-        f"default threads ({ratio:.1f}x; same fit; median of {runs}"
+        f"movement fit:  {1e3 * t_one:7.1f} ms on one thread, {1e3 * t_default:.1f} ms on "
+        f"OpenBLAS's default threads ({ratio:.1f}x; same fit; median of {runs}"
         + (", beside a spinning process)" if args.busy else ")")
     )
     return 0

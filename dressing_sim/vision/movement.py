@@ -155,6 +155,20 @@ def _check_points(points: ArrayLike) -> FloatArray:
     return x
 
 
+def mixture_model(n_components: int, seed: int) -> Any:
+    """The unfitted scikit-learn ``GaussianMixture`` that :func:`fit_movement_space` fits
+    for ``n_components`` components."""
+    from sklearn.mixture import GaussianMixture  # heavy import, only when fitting
+
+    return GaussianMixture(
+        n_components=n_components,
+        covariance_type="full",
+        n_init=N_INIT,
+        random_state=seed,
+        reg_covar=1e-6,  # m^2: keeps a flat cluster's covariance invertible (1 mm)
+    )
+
+
 def fit_movement_space(
     points: ArrayLike, *, max_components: int = 6, seed: int = 0
 ) -> MovementSpace:
@@ -164,7 +178,6 @@ def fit_movement_space(
         ConfigError: fewer than 10 points, non-finite values, a bad shape, or
             ``max_components`` / ``seed`` out of range.
     """
-    from sklearn.mixture import GaussianMixture  # heavy import, only when fitting
     from threadpoolctl import threadpool_limits
 
     x = _check_points(points)
@@ -183,16 +196,11 @@ def fit_movement_space(
     best: Any = None
     bic: dict[int, float] = {}
     # One BLAS / OpenMP thread: on these tiny (N, 3) problems OpenBLAS's threads gain nothing,
-    # and when another process holds the other core (`--jobs`) the fit took 10x as long.
+    # and when another process holds the other core (`--jobs`) the fit took several times as
+    # long (python -m dressing_sim.vision.bench --busy).
     with threadpool_limits(limits=1):
         for k in range(1, k_max + 1):
-            gmm = GaussianMixture(
-                n_components=k,
-                covariance_type="full",
-                n_init=N_INIT,
-                random_state=int(seed),
-                reg_covar=1e-6,  # m^2: keeps a flat cluster's covariance invertible (1 mm)
-            )
+            gmm = mixture_model(k, int(seed))
             gmm.fit(x)
             bic[k] = float(gmm.bic(x))
             if best is None or bic[k] < bic[best.n_components]:
