@@ -9,6 +9,11 @@ ground-truth polyline, for W0 and for the final path. Only arms whose path chang
 counted; per run and optimiser it prints how many moved closer and the medians (m). The
 README quotes these figures beside the per-waypoint ones (What the physics does; From a
 perception error).
+
+With ``--w0`` it prints instead, per user over every right arm, how far W0 lies from the
+true path along its length (mean and largest distance) beside vision's landmark errors: the
+first includes the arm's own motion during dressing, which the landmarks, seen at the start
+pose, cannot show.
 """
 
 from __future__ import annotations
@@ -73,13 +78,37 @@ def deviations(
     return out
 
 
+def w0_by_user(run: Path, spacing: float) -> None:
+    """Print, per user, W0's distance to the true path and vision's landmark errors (m)."""
+    rows: dict[str, list[list[float]]] = defaultdict(list)
+    for record in read_trials(run / TRIALS_FILE):
+        arm = next(a for a in record["arms"] if a["side"] == "right")
+        truth = np.asarray(arm["truth"], dtype=float)
+        w0 = np.asarray(arm["initial_path"], dtype=float)
+        d = distances_to_polyline(sample_polyline(w0, spacing), truth)
+        seen = record.get("perception", {}).get("right", {}).get("joint_error", {})
+        lm = [seen.get(k, np.nan) for k in ("hand", "elbow", "shoulder")]
+        rows[record["user"]].append([float(d.mean()), float(d.max()), *lm])
+    for user, values in sorted(rows.items()):
+        v = np.array(values, dtype=float).mean(axis=0)
+        print(
+            f"{run} {user} ({len(values)} arms): W0 from the true path {v[0]:.3f} m on average, "
+            f"{v[1]:.3f} m at most; landmark errors hand {v[2]:.3f}, elbow {v[3]:.3f}, "
+            f"shoulder {v[4]:.3f} m"
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", type=Path, nargs="+", help="dress or experiment output folders")
     parser.add_argument("--spacing", type=float, default=0.01, help="sample spacing (m)")
     parser.add_argument("--arms", action="store_true", help="print every changed arm too")
+    parser.add_argument("--w0", action="store_true", help="W0 against the truth, per user")
     args = parser.parse_args()
     for run in args.runs:
+        if args.w0:
+            w0_by_user(run, args.spacing)
+            continue
         per_rule = deviations(run, args.spacing, args.arms)
         if not per_rule:
             print(f"{run}: no path changed")
