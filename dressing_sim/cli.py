@@ -183,12 +183,19 @@ class BenchTrial:
 
 @dataclass(frozen=True, kw_only=True)
 class BenchVision:
-    """Time per depth image and per pose estimate (one core)."""
+    """Time per depth image and per pose estimate (one core), and the movement-space fit on
+    one thread against OpenBLAS's default threads."""
+
+    runs: int = 20
+    """Timed runs per measurement; the median is reported."""
+    busy: bool = False
+    """Time the movement-space fit beside a spinning process, as under --jobs."""
 
     def run(self) -> int:
         from dressing_sim.vision.bench import main as vision_bench
 
-        return int(vision_bench([]))
+        integer("runs", self.runs, 1)
+        return int(vision_bench(["--runs", str(self.runs), *(["--busy"] if self.busy else [])]))
 
 
 @dataclass(frozen=True)

@@ -131,6 +131,11 @@ def test_snapshot_rejects_a_bad_jacket(capsys: pytest.CaptureFixture[str]) -> No
     assert "valid values are: default, coarse" in capsys.readouterr().err
 
 
+def test_bench_vision_rejects_zero_runs(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "vision", "--runs", "0", "--busy"]) == 2
+    assert "runs: must be an integer >= 1" in capsys.readouterr().err
+
+
 def test_bench_synthetic_prints_a_median(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bench", "synthetic", "--pairs", "2", "--repeats", "2", "--jobs", "1"]) == 0
     out = capsys.readouterr().out
