@@ -26,26 +26,13 @@ from pathlib import Path
 import numpy as np
 
 from dressing_sim.dressing.experiment import TRIALS_FILE, read_trials
+from dressing_sim.synthetic.geometry import distances_to_polyline, straight_line_plan
 
 
 def sample_polyline(points: np.ndarray, spacing: float) -> np.ndarray:
     """Points along the polyline ``points`` (n, 3), at most ``spacing`` apart, ends included."""
-    out = [points[:1]]
-    for a, b in itertools.pairwise(points):
-        n = max(1, int(np.ceil(np.linalg.norm(b - a) / spacing)))
-        t = np.arange(1, n + 1)[:, None] / n
-        out.append(a + t * (b - a))
-    return np.vstack(out)
-
-
-def distances_to_polyline(points: np.ndarray, line: np.ndarray) -> np.ndarray:
-    """Distance of each of ``points`` (m, 3) to the polyline ``line`` (n, 3)."""
-    a, b = line[:-1], line[1:]
-    ab = b - a
-    rel = points[:, None, :] - a[None, :, :]  # (m, n-1, 3)
-    t = np.clip(np.einsum("mki,ki->mk", rel, ab) / np.maximum((ab * ab).sum(1), 1e-12), 0, 1)
-    nearest = a[None] + t[..., None] * ab[None]
-    return np.asarray(np.linalg.norm(points[:, None, :] - nearest, axis=2).min(axis=1))
+    legs = [straight_line_plan(a, b, spacing) for a, b in itertools.pairwise(points)]
+    return np.vstack([points[:1], *legs])
 
 
 def mean_deviation(path: np.ndarray, truth: np.ndarray, spacing: float) -> float:

@@ -25,7 +25,8 @@ def test_samples_keep_the_ends_and_the_spacing(dev: ModuleType) -> None:
     s = dev.sample_polyline(line, 0.01)
     assert np.array_equal(s[0], line[0]) and np.allclose(s[-1], line[-1])
     assert np.linalg.norm(np.diff(s, axis=0), axis=1).max() <= 0.01 + 1e-12
-    assert np.allclose(dev.distances_to_polyline(s, line), 0.0, atol=1e-12)
+    # The project's distance expands |p - a - s ab|^2, which rounds to nanometres on the line.
+    assert np.allclose(dev.distances_to_polyline(s, line), 0.0, atol=1e-8)
     assert any(np.allclose(p, line[1]) for p in s)  # corners are kept
 
 
