@@ -120,7 +120,7 @@ def movement_fit_speedup(runs: int, busy: bool) -> tuple[float, float, float]:
     )
     k_max = 6
     space: MovementSpace = fit_movement_space(points, max_components=k_max, seed=0)
-    if not any(np.array_equal(m, space.means) for m in _fit_default_threads(points, k_max)):
+    if not np.array_equal(_fit_default_threads(points, k_max)[space.n_components - 1], space.means):
         raise AssertionError("the one-thread fit differs from the default-thread fit")
     spinner = multiprocessing.Process(target=_spin, daemon=True) if busy else None
     if spinner is not None:
