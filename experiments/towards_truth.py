@@ -16,28 +16,18 @@ from pathlib import Path
 import numpy as np
 
 from dressing_sim.dressing.experiment import TRIALS_FILE, read_trials
-
-
-def nearest_on_polyline(points: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """The point of the polyline ``points`` (n, 3) nearest to ``p``."""
-    a, b = points[:-1], points[1:]
-    ab = b - a
-    t = np.clip(
-        np.einsum("ij,ij->i", p - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-12), 0, 1
-    )
-    q = a + t[:, None] * ab
-    return q[int(np.argmin(np.linalg.norm(q - p, axis=1)))]
+from dressing_sim.synthetic.geometry import Polyline
 
 
 def update_cosines(run: Path) -> list[float]:
     out = []
     for record in read_trials(run / TRIALS_FILE):
         for arm in record["arms"]:
-            truth = np.asarray(arm["truth"], dtype=float)
+            truth = Polyline(np.asarray(arm["truth"], dtype=float))
             for det in arm["detections"]:
                 p = np.asarray(det["point"], dtype=float)
                 step = np.asarray(det["updated_point"], dtype=float) - p
-                back = nearest_on_polyline(truth, p) - p
+                back = truth.closest(p[None])[0][0] - p
                 if np.linalg.norm(step) > 1e-12 and np.linalg.norm(back) > 1e-9:
                     out.append(float(step @ back / np.linalg.norm(step) / np.linalg.norm(back)))
     return out

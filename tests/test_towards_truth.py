@@ -1,0 +1,35 @@
+"""experiments/towards_truth.py: does an update step towards the ground-truth path?"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+
+@pytest.fixture(scope="module")
+def tt() -> ModuleType:
+    path = Path(__file__).resolve().parents[1] / "experiments" / "towards_truth.py"
+    spec = importlib.util.spec_from_file_location("towards_truth", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_cosines_by_hand(tt: ModuleType, tmp_path: Path) -> None:
+    # The truth is an L; a detection 0.1 m above its first leg is moved down (towards it),
+    # one beside the corner is moved diagonally away, and one on the truth says nothing.
+    truth = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]]
+    detections = [
+        {"point": [0.5, 0.0, 0.1], "updated_point": [0.5, 0.0, 0.05]},
+        {"point": [1.1, 0.5, 0.0], "updated_point": [1.2, 0.5, 0.1]},
+        {"point": [0.3, 0.0, 0.0], "updated_point": [0.3, 0.2, 0.0]},
+    ]
+    record = {"arms": [{"truth": truth, "detections": detections}]}
+    (tmp_path / "trials.jsonl").write_text(json.dumps(record) + "\n")
+    cos = tt.update_cosines(tmp_path)
+    assert cos == pytest.approx([1.0, -(2**-0.5)])
