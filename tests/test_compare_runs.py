@@ -1,0 +1,65 @@
+"""experiments/compare_runs.py: pairing two runs' trials and counting what changed."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import pytest
+
+
+@pytest.fixture(scope="module")
+def cr() -> ModuleType:
+    path = Path(__file__).resolve().parents[1] / "experiments" / "compare_runs.py"
+    spec = importlib.util.spec_from_file_location("compare_runs", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+def _record(user: str, seed: int, on: bool, detections: int, termination: str) -> dict[str, Any]:
+    arms = [
+        {"side": "right", "termination": termination, "detections": [{}] * detections},
+        {"side": "left", "termination": "unreachable", "detections": []},
+    ]
+    ends = {"right": {"on": on}, "left": {"on": False}}
+    return {"user": user, "seed": seed, "optimiser": "adam", "arms": arms, "jacket_on_end": ends}
+
+
+def _run(folder: Path, records: list[dict[str, Any]]) -> Path:
+    folder.mkdir()
+    (folder / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    return folder
+
+
+def test_counts_and_changes(cr: ModuleType, tmp_path: Path) -> None:
+    a = _run(
+        tmp_path / "a",
+        [
+            _record("user1", 0, True, 0, "converged"),
+            _record("user1", 1, False, 0, "converged"),
+            _record("user4", 0, False, 3, "t_max"),
+        ],
+    )
+    b = _run(
+        tmp_path / "b",
+        [
+            _record("user1", 0, True, 0, "converged"),
+            _record("user1", 1, True, 0, "converged"),
+            _record("user4", 0, False, 1, "safety_abort"),
+            _record("user5", 0, True, 0, "converged"),  # only in b: counted, not paired
+        ],
+    )
+    oa, ob = cr.outcomes(a), cr.outcomes(b)
+    assert cr.counts(oa) == "3 right arms: armhole on 1, met resistance 1, safety aborts 0"
+    assert cr.counts(ob) == "4 right arms: armhole on 3, met resistance 1, safety aborts 1"
+    diff = cr.changes(oa, ob)
+    assert diff["on"] == [(("user1", 1, "adam", "right"), False, True)]
+    assert diff["resisted"] == []  # three detections and one are both "met resistance"
+    assert diff["termination"] == [(("user4", 0, "adam", "right"), "t_max", "safety_abort")]
