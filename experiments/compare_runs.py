@@ -1,13 +1,14 @@
 """What changed, arm by arm, between two runs of the same trials (evaluation only).
 
-    .venv/bin/python experiments/compare_runs.py results/table2 results/table2-low2mm
+    .venv/bin/python experiments/compare_runs.py results/table2 --against results/table2-low2mm
 
-Trials are paired by user, seed and optimiser (a trial in only one run is counted, not
-compared). Per run it prints the counts that Table II's prose quotes: right armholes on, arms
-that met resistance (a detection above tau_f, aborted iterations included), safety aborts;
-then, for the pairs, how many arms changed each of them, and each changed arm with both
-values. A model change is worth reporting only when it moves these counts by more than a
-millimetre's change of W0 does (README, What the physics does, "How fragile the counts are").
+Each side may be several folders (a run split over processes). Trials are paired by user,
+seed and optimiser (a trial on one side only is counted, not compared). Per side it prints the
+counts that Table II's prose quotes: armholes on, arms that met resistance (a detection above
+tau_f, aborted iterations included) and safety aborts; then, over the pairs, how many arms
+changed each of them, and each changed arm with both values. A model change is worth reporting
+only when it moves these counts by more than a millimetre's change of W0 does (README, What
+the physics does, "How fragile the counts are").
 """
 
 from __future__ import annotations
@@ -32,13 +33,16 @@ class ArmOutcome:
     """converged, t_max, safety_abort, unstable, unreachable or not attempted."""
 
 
-def outcomes(run: Path) -> dict[tuple[str, int, str, str], ArmOutcome]:
-    """Every arm of a run by (user, seed, optimiser, side)."""
+def outcomes(*runs: Path) -> dict[tuple[str, int, str, str], ArmOutcome]:
+    """Every arm of the runs by (user, seed, optimiser, side)."""
     out: dict[tuple[str, int, str, str], ArmOutcome] = {}
-    for record in read_trials(run / TRIALS_FILE):
+    records = [(run, r) for run in runs for r in read_trials(run / TRIALS_FILE)]
+    for run, record in records:
         ends: dict[str, Any] = record.get("jacket_on_end", {})
         for arm in record["arms"]:
             key = (record["user"], int(record["seed"]), record["optimiser"], arm["side"])
+            if key in out:
+                raise ValueError(f"{run}: {key} appears twice on one side")
             out[key] = ArmOutcome(
                 on=bool(ends.get(arm["side"], {}).get("on", False)),
                 resisted=bool(arm["detections"]),
@@ -78,13 +82,15 @@ def changes(
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("a", type=Path, help="a dress or experiment output folder")
-    parser.add_argument("b", type=Path, help="another, with some of the same trials")
+    parser.add_argument("a", type=Path, nargs="+", help="dress or experiment output folders")
+    parser.add_argument(
+        "--against", type=Path, nargs="+", required=True, help="folders with the same trials"
+    )
     parser.add_argument("--side", choices=("right", "left"), default="right")
     args = parser.parse_args()
-    a, b = outcomes(args.a), outcomes(args.b)
-    print(f"{args.a}: {counts(a, args.side)}")
-    print(f"{args.b}: {counts(b, args.side)}")
+    a, b = outcomes(*args.a), outcomes(*args.against)
+    print(f"{' + '.join(map(str, args.a))}: {counts(a, args.side)}")
+    print(f"{' + '.join(map(str, args.against))}: {counts(b, args.side)}")
     paired = {k for k in a.keys() & b.keys() if k[3] == args.side}
     print(f"paired {args.side} arms: {len(paired)}")
     for field, values in changes(a, b).items():

@@ -63,3 +63,14 @@ def test_counts_and_changes(cr: ModuleType, tmp_path: Path) -> None:
     assert diff["on"] == [(("user1", 1, "adam", "right"), False, True)]
     assert diff["resisted"] == []  # three detections and one are both "met resistance"
     assert diff["termination"] == [(("user4", 0, "adam", "right"), "t_max", "safety_abort")]
+
+
+def test_a_side_may_be_several_folders_but_not_twice_the_same_trial(
+    cr: ModuleType, tmp_path: Path
+) -> None:
+    a = _run(tmp_path / "a", [_record("user1", 0, True, 0, "converged")])
+    b = _run(tmp_path / "b", [_record("user1", 1, False, 2, "t_max")])
+    both = cr.outcomes(a, b)
+    assert cr.counts(both) == "2 right arms: armhole on 1, met resistance 1, safety aborts 0"
+    with pytest.raises(ValueError, match="appears twice"):
+        cr.outcomes(a, a)
