@@ -9,7 +9,8 @@ which picks the start pose, and the hand, elbow and shoulder it finds at that po
 as usual (vision, the same poses and GMM, so the same start), then each arm's W0 is rebuilt
 from the simulator's landmark sites at that start pose, plus the same grip offset. Comparing
 its trials with ``results/table2`` (``experiments/compare_runs.py``) separates the effect of
-vision's landmark errors from that of the start it picks.
+vision's landmark errors from that of the start it picks. Each record's ``perception`` summary
+and ``perceived`` landmarks still describe what vision saw; ``initial_path`` is the W0 used.
 
 It patches ``perceive`` in its own process and runs the trials there (``run_trials`` with one
 job: its workers are fresh interpreters that would not see the patch); run two at once on
