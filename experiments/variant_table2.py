@@ -1,0 +1,82 @@
+"""Table II's trials with a jacket or rig parameter changed (model changes tried, not adopted).
+
+    .venv/bin/python experiments/variant_table2.py \
+        --jacket armhole_half_width=0.085 armhole_half_height=0.105 \
+        --users user1 user2 user3 --out results/snug-a
+    .venv/bin/python experiments/variant_table2.py --jacket friction=0.3 --out results/slip-a
+    .venv/bin/python experiments/variant_table2.py --rig tether=0.32 --out results/tether-a
+
+Jacket parameters (``JacketOptions``: armhole size, friction, stiffness...) are part of the
+model, not trial flags, so this script replaces ``SceneOptions.jacket_options`` in its own
+process and runs the trials there (``run_trials`` with one job: its workers are fresh
+interpreters that would not see the change). Rig parameters (``RigConfig``) are part of the
+trial's config and are saved in ``config.json``; jacket ones are not, so the folder's name
+should say. Run two at once on different users to use two cores. Everything else is
+``dressing-sim experiment --jacket coarse``: Adam, vision, the paper's test, seeds 0-4.
+``experiments/compare_runs.py`` pairs the result with ``results/table2``. The README quotes the
+results (What the physics does, "Model changes tried and reverted").
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+from typing import Any
+
+from dressing_sim.dressing.experiment import run_trials
+from dressing_sim.dressing.rig import RigConfig
+from dressing_sim.dressing.trial import TrialConfig
+from dressing_sim.errors import ConfigError, InvalidName
+from dressing_sim.scene import compose
+from dressing_sim.scene.jacket import JacketOptions
+from dressing_sim.users import builtin_user
+
+
+def parse_settings(items: list[str], options: type, group: str) -> dict[str, Any]:
+    """``name=value`` pairs for the float fields of the dataclass ``options``."""
+    names = [f.name for f in dataclasses.fields(options) if f.type in (float, "float")]
+    out: dict[str, Any] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if name not in names:
+            raise InvalidName(f"--{group}", name, names)
+        if not sep:
+            raise ConfigError(f"--{group} {name}", "give a value as name=value")
+        try:
+            out[name] = float(value)
+        except ValueError:
+            raise ConfigError(f"--{group} {name}", f"{value!r} is not a number") from None
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--jacket", nargs="+", default=[], metavar="NAME=VALUE")
+    parser.add_argument("--rig", nargs="+", default=[], metavar="NAME=VALUE")
+    parser.add_argument("--users", nargs="+", default=["user1", "user2", "user3"])
+    parser.add_argument("--trials", type=int, default=5)
+    parser.add_argument("--out", type=Path, required=True)
+    args = parser.parse_args()
+    try:
+        jacket = parse_settings(args.jacket, JacketOptions, "jacket")
+        rig = RigConfig(**parse_settings(args.rig, RigConfig, "rig"))
+        config = TrialConfig(jacket="coarse", rig=rig)
+        # Built once here so that a bad value fails before any trial runs.
+        dataclasses.replace(JacketOptions(resolution="coarse"), **jacket)
+        profiles = [builtin_user(u) for u in args.users]
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)
+    built_in = compose.SceneOptions.jacket_options
+
+    def jacket_options(self: compose.SceneOptions) -> JacketOptions:
+        return dataclasses.replace(built_in(self), **jacket)
+
+    compose.SceneOptions.jacket_options = jacket_options  # type: ignore[method-assign]
+    run_trials(profiles, [config], args.trials, args.out, jobs=1)
+
+
+if __name__ == "__main__":
+    main()
