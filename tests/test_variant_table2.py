@@ -1,0 +1,45 @@
+"""experiments/variant_table2.py: parsing name=value settings for the jacket and the rig."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+from dressing_sim.dressing.rig import RigConfig
+from dressing_sim.errors import ConfigError, InvalidName
+from dressing_sim.scene.jacket import JacketOptions
+
+
+@pytest.fixture(scope="module")
+def vt() -> ModuleType:
+    path = Path(__file__).resolve().parents[1] / "experiments" / "variant_table2.py"
+    spec = importlib.util.spec_from_file_location("variant_table2", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_settings_parse_to_the_fields(vt: ModuleType) -> None:
+    got = vt.parse_settings(["friction=0.3", "armhole_half_width=0.085"], JacketOptions, "jacket")
+    assert got == {"friction": 0.3, "armhole_half_width": 0.085}
+    assert vt.parse_settings(["tether=0.32"], RigConfig, "rig") == {"tether": 0.32}
+
+
+def test_an_unknown_name_lists_the_valid_ones(vt: ModuleType) -> None:
+    with pytest.raises(InvalidName, match="frictoin") as err:
+        vt.parse_settings(["frictoin=0.3"], JacketOptions, "jacket")
+    assert "friction" in err.value.valid and "armhole_half_width" in err.value.valid
+    # Only float fields: the resolution and the cloth model are chosen elsewhere.
+    assert "resolution" not in err.value.valid and "cloth_model" not in err.value.valid
+
+
+@pytest.mark.parametrize("item", ["friction", "friction=", "friction=abc"])
+def test_a_missing_or_bad_value_names_the_setting(vt: ModuleType, item: str) -> None:
+    with pytest.raises(ConfigError, match="--jacket friction"):
+        vt.parse_settings([item], JacketOptions, "jacket")
