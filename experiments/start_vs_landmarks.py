@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +32,8 @@ import numpy as np
 from dressing_sim.dressing import perceive as perceive_module
 from dressing_sim.dressing.experiment import run_trials
 from dressing_sim.dressing.trial import TrialConfig
+from dressing_sim.io import ensure_dir, write_json_atomic
+from dressing_sim.provenance import provenance
 from dressing_sim.users import builtin_user
 
 LANDMARKS = ("hand", "elbow", "shoulder")
@@ -56,7 +59,18 @@ def main() -> None:
 
     perceive_module.perceive = with_true_landmarks
     profiles = [builtin_user(u) for u in args.users]
-    run_trials(profiles, [TrialConfig(jacket="coarse")], args.trials, args.out, jobs=1)
+    config = TrialConfig(jacket="coarse")
+    out = ensure_dir(args.out)
+    payload = {
+        "users": list(args.users),
+        "trials": args.trials,
+        "trial": config.to_dict(),
+        "w0": "the simulator's landmark sites at vision's start pose, plus the grip offset",
+    }
+    write_json_atomic(
+        out / "config.json", {**payload, **provenance(), "command": " ".join(["python", *sys.argv])}
+    )
+    run_trials(profiles, [config], args.trials, out, jobs=1)
 
 
 if __name__ == "__main__":

@@ -9,10 +9,10 @@
 Jacket parameters (``JacketOptions``: armhole size, friction, stiffness...) are part of the
 model, not trial flags, so this script replaces ``SceneOptions.jacket_options`` in its own
 process and runs the trials there (``run_trials`` with one job: its workers are fresh
-interpreters that would not see the change). Rig parameters (``RigConfig``) are part of the
-trial's config and are saved in ``config.json``; jacket ones are not, so the folder's name
-should say. Run two at once on different users to use two cores. Everything else is
-``dressing-sim experiment --jacket coarse``: Adam, vision, the paper's test, seeds 0-4.
+interpreters that would not see the change). ``config.json`` holds the trial config (with the
+rig's) and the jacket's options as this process built them. Run two at once on different
+users to use two cores. Everything else is ``dressing-sim experiment --jacket coarse``: Adam,
+vision, the paper's test, seeds 0-4.
 ``experiments/compare_runs.py`` pairs the result with ``results/table2``. The README quotes the
 results (What the physics does, "Model changes tried and reverted").
 """
@@ -29,6 +29,8 @@ from dressing_sim.dressing.experiment import run_trials
 from dressing_sim.dressing.rig import RigConfig
 from dressing_sim.dressing.trial import TrialConfig
 from dressing_sim.errors import ConfigError, InvalidName
+from dressing_sim.io import ensure_dir, write_json_atomic
+from dressing_sim.provenance import provenance
 from dressing_sim.scene import compose
 from dressing_sim.scene.jacket import JacketOptions
 from dressing_sim.users import builtin_user
@@ -75,7 +77,19 @@ def main() -> None:
         return dataclasses.replace(built_in(self), **jacket)
 
     compose.SceneOptions.jacket_options = jacket_options  # type: ignore[method-assign]
-    run_trials(profiles, [config], args.trials, args.out, jobs=1)
+    out = ensure_dir(args.out)
+    payload = {
+        "users": list(args.users),
+        "trials": args.trials,
+        "trial": config.to_dict(),
+        "jacket_options": dataclasses.asdict(
+            compose.SceneOptions(jacket="coarse").jacket_options()
+        ),
+    }
+    write_json_atomic(
+        out / "config.json", {**payload, **provenance(), "command": " ".join(["python", *sys.argv])}
+    )
+    run_trials(profiles, [config], args.trials, out, jobs=1)
 
 
 if __name__ == "__main__":
