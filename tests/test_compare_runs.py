@@ -2,25 +2,18 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
 from pathlib import Path
 from types import ModuleType
 from typing import Any
 
 import pytest
+from experiment_scripts import load_experiment
 
 
 @pytest.fixture(scope="module")
 def cr() -> ModuleType:
-    path = Path(__file__).resolve().parents[1] / "experiments" / "compare_runs.py"
-    spec = importlib.util.spec_from_file_location("compare_runs", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
+    return load_experiment("compare_runs")
 
 
 def _record(user: str, seed: int, on: bool, detections: int, termination: str) -> dict[str, Any]:

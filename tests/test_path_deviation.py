@@ -2,22 +2,16 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
 from types import ModuleType
 
 import numpy as np
 import pytest
+from experiment_scripts import load_experiment
 
 
 @pytest.fixture(scope="module")
 def dev() -> ModuleType:
-    path = Path(__file__).resolve().parents[1] / "experiments" / "path_deviation.py"
-    spec = importlib.util.spec_from_file_location("path_deviation", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_experiment("path_deviation")
 
 
 def test_samples_keep_the_ends_and_the_spacing(dev: ModuleType) -> None:

@@ -2,22 +2,17 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 from types import ModuleType
 
 import pytest
+from experiment_scripts import load_experiment
 
 
 @pytest.fixture(scope="module")
 def tt() -> ModuleType:
-    path = Path(__file__).resolve().parents[1] / "experiments" / "towards_truth.py"
-    spec = importlib.util.spec_from_file_location("towards_truth", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_experiment("towards_truth")
 
 
 def test_cosines_by_hand(tt: ModuleType, tmp_path: Path) -> None:

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
 from types import ModuleType
 
 import pytest
+from experiment_scripts import load_experiment
 
 from dressing_sim.dressing.rig import RigConfig
 from dressing_sim.errors import ConfigError, InvalidName
@@ -16,13 +14,7 @@ from dressing_sim.scene.jacket import JacketOptions
 
 @pytest.fixture(scope="module")
 def vt() -> ModuleType:
-    path = Path(__file__).resolve().parents[1] / "experiments" / "variant_table2.py"
-    spec = importlib.util.spec_from_file_location("variant_table2", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
+    return load_experiment("variant_table2")
 
 
 def test_settings_parse_to_the_fields(vt: ModuleType) -> None:
