@@ -8,7 +8,7 @@ counts that Table II's prose quotes: armholes on, arms that met resistance (a de
 tau_f, aborted iterations included) and safety aborts; then, over the pairs, how many arms
 changed each of them, and each changed arm with both values. A model change is worth reporting
 only when it moves these counts by more than a millimetre's change of W0 does (README, What
-the physics does, "How fragile the counts are").
+the physics does, "How fragile these counts are").
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from dressing_sim.dressing.experiment import TRIALS_FILE, read_trials
+from dressing_sim.errors import DatasetError
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -28,7 +29,7 @@ class ArmOutcome:
     on: bool
     """The armhole encircles the upper arm near the shoulder at the end of the trial."""
     resisted: bool
-    """Some detection above tau_f (so Algorithm 1 changed the path)."""
+    """Some detection above tau_f, in a finished or an aborted iteration."""
     termination: str
     """converged, t_max, safety_abort, unstable, unreachable or not attempted."""
 
@@ -42,7 +43,7 @@ def outcomes(*runs: Path) -> dict[tuple[str, int, str, str], ArmOutcome]:
         for arm in record["arms"]:
             key = (record["user"], int(record["seed"]), record["optimiser"], arm["side"])
             if key in out:
-                raise ValueError(f"{run}: {key} appears twice on one side")
+                raise DatasetError(f"{run}: {key} appears twice on one side")
             out[key] = ArmOutcome(
                 on=bool(ends.get(arm["side"], {}).get("on", False)),
                 resisted=bool(arm["detections"]),

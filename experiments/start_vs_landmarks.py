@@ -16,7 +16,7 @@ It patches ``perceive`` in its own process and runs the trials there (``run_tria
 job: its workers are fresh interpreters that would not see the patch); run two at once on
 different users to use two cores. Everything else is ``dressing-sim experiment --jacket
 coarse``: Adam, the paper's test, seeds 0-4. The README quotes the result (What the physics
-does, "How fragile the counts are").
+does, "How fragile these counts are").
 """
 
 from __future__ import annotations

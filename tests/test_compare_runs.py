@@ -10,6 +10,8 @@ from typing import Any
 import pytest
 from experiment_scripts import load_experiment
 
+from dressing_sim.errors import DatasetError
+
 
 @pytest.fixture(scope="module")
 def cr() -> ModuleType:
@@ -65,5 +67,5 @@ def test_a_side_may_be_several_folders_but_not_twice_the_same_trial(
     b = _run(tmp_path / "b", [_record("user1", 1, False, 2, "t_max")])
     both = cr.outcomes(a, b)
     assert cr.counts(both) == "2 right arms: armhole on 1, met resistance 1, safety aborts 0"
-    with pytest.raises(ValueError, match="appears twice"):
+    with pytest.raises(DatasetError, match="appears twice"):
         cr.outcomes(a, a)
