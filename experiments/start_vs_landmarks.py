@@ -30,10 +30,9 @@ from typing import Any
 import numpy as np
 
 from dressing_sim.dressing import perceive as perceive_module
-from dressing_sim.dressing.experiment import run_trials
+from dressing_sim.dressing.experiment import run_trials, save_config
 from dressing_sim.dressing.trial import TrialConfig
-from dressing_sim.io import ensure_dir, write_json_atomic
-from dressing_sim.provenance import provenance
+from dressing_sim.io import ensure_dir
 from dressing_sim.users import builtin_user
 
 LANDMARKS = ("hand", "elbow", "shoulder")
@@ -67,9 +66,7 @@ def main() -> None:
         "trial": config.to_dict(),
         "w0": "the simulator's landmark sites at vision's start pose, plus the grip offset",
     }
-    write_json_atomic(
-        out / "config.json", {**payload, **provenance(), "command": " ".join(["python", *sys.argv])}
-    )
+    save_config(out, payload, command=" ".join(["python", *sys.argv]))
     run_trials(profiles, [config], args.trials, out, jobs=1)
 
 

@@ -25,12 +25,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from dressing_sim.dressing.experiment import run_trials
+from dressing_sim.dressing.experiment import run_trials, save_config
 from dressing_sim.dressing.rig import RigConfig
 from dressing_sim.dressing.trial import TrialConfig
 from dressing_sim.errors import ConfigError, InvalidName
-from dressing_sim.io import ensure_dir, write_json_atomic
-from dressing_sim.provenance import provenance
+from dressing_sim.io import ensure_dir
 from dressing_sim.scene import compose
 from dressing_sim.scene.jacket import JacketOptions
 from dressing_sim.users import builtin_user
@@ -86,9 +85,7 @@ def main() -> None:
             compose.SceneOptions(jacket="coarse").jacket_options()
         ),
     }
-    write_json_atomic(
-        out / "config.json", {**payload, **provenance(), "command": " ".join(["python", *sys.argv])}
-    )
+    save_config(out, payload, command=" ".join(["python", *sys.argv]))
     run_trials(profiles, [config], args.trials, out, jobs=1)
 
 

@@ -130,3 +130,19 @@ def test_a_config_given_numpy_scalars_is_saved_as_plain_numbers(tmp_path: Path) 
     with pytest.raises(TypeError, match="not JSON serializable"):
         write_json_atomic(tmp_path / "bad.json", {"x": object()})
     assert not (tmp_path / "bad.json").exists()
+
+
+def test_a_saved_config_records_the_command_that_made_it(tmp_path: Path) -> None:
+    import json
+    import sys
+
+    from dressing_sim.dressing.experiment import save_config
+
+    save_config(tmp_path, {"trials": 2})
+    saved = json.loads((tmp_path / "config.json").read_text())
+    assert saved["trials"] == 2 and "numpy" in saved["versions"]
+    assert saved["command"] == " ".join(["dressing-sim", *sys.argv[1:]])
+    # A script that runs trials itself names itself instead.
+    save_config(tmp_path, {"trials": 2}, command="python experiments/x.py --out y")
+    saved = json.loads((tmp_path / "config.json").read_text())
+    assert saved["command"] == "python experiments/x.py --out y"

@@ -281,13 +281,21 @@ def write_summary(records: Sequence[dict[str, Any]], out: Path, title: str) -> s
     return table
 
 
-def save_config(out: Path, payload: dict[str, Any], rules: Sequence[str] = ()) -> None:
-    """Write the resolved config; your own update rules are saved with their code's SHA-256."""
+def save_config(
+    out: Path, payload: dict[str, Any], rules: Sequence[str] = (), *, command: str | None = None
+) -> None:
+    """Write the resolved config; your own update rules are saved with their code's SHA-256.
+
+    ``command`` replaces the recorded ``dressing-sim ...`` command line, for scripts that run
+    trials themselves."""
     from dressing_sim.optim.rules import rule_source
 
     own = [src for r in rules if (src := rule_source(r)) is not None]
+    made = provenance()
+    if command is not None:
+        made["command"] = command
     write_json_atomic(
-        out / "config.json", {**payload, **({"own_rules": own} if own else {}), **provenance()}
+        out / "config.json", {**payload, **({"own_rules": own} if own else {}), **made}
     )
 
 
