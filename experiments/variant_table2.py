@@ -64,9 +64,12 @@ def main() -> None:
         jacket = parse_settings(args.jacket, JacketOptions, "jacket")
         rig = RigConfig(**parse_settings(args.rig, RigConfig, "rig"))
         config = TrialConfig(jacket="coarse", rig=rig)
-        # Built once here so that a bad value fails before any trial runs.
-        dataclasses.replace(JacketOptions(resolution="coarse"), **jacket)
+        # What the patched scene will build, checked here so that a bad value fails first.
+        resolved = dataclasses.replace(
+            compose.SceneOptions(jacket=config.jacket).jacket_options(), **jacket
+        )
         profiles = [builtin_user(u) for u in args.users]
+        out = ensure_dir(args.out)
     except ConfigError as err:
         print(f"error: {err}", file=sys.stderr)
         sys.exit(2)
@@ -76,14 +79,11 @@ def main() -> None:
         return dataclasses.replace(built_in(self), **jacket)
 
     compose.SceneOptions.jacket_options = jacket_options  # type: ignore[method-assign]
-    out = ensure_dir(args.out)
     payload = {
         "users": list(args.users),
         "trials": args.trials,
         "trial": config.to_dict(),
-        "jacket_options": dataclasses.asdict(
-            compose.SceneOptions(jacket="coarse").jacket_options()
-        ),
+        "jacket_options": dataclasses.asdict(resolved),
     }
     save_config(out, payload, command=" ".join(["python", *sys.argv]))
     run_trials(profiles, [config], args.trials, out, jobs=1)
