@@ -35,8 +35,6 @@ from dressing_sim.dressing.trial import TrialConfig
 from dressing_sim.io import ensure_dir
 from dressing_sim.users import builtin_user
 
-LANDMARKS = ("hand", "elbow", "shoulder")
-
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -52,7 +50,9 @@ def main() -> None:
         out = seen(scene, profile, config, offset, **kw)
         for side, plan in out.plans.items():
             truth = out.views[side]["truth"]
-            w0 = np.array([truth[lm] for lm in LANDMARKS], dtype=float) + offset
+            # W0's waypoints in perception's order: hand, elbow, shoulder.
+            marks = perceive_module.LANDMARKS
+            w0 = np.array([truth[lm] for lm in marks], dtype=float) + offset
             out.plans[side] = dataclasses.replace(plan, initial_path=w0)
         return out
 
