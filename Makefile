@@ -4,6 +4,8 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= results/demo
+# pytest workers: one per core, at most 4 (each holds a scene and its module fixtures).
+TEST_JOBS ?= $(shell $(PYTHON) -c 'import os; print(min(4, os.cpu_count() or 1))')
 
 .PHONY: setup demo test test-slow regress regress-update lint format bench render-deps snapshot clean
 
@@ -25,8 +27,9 @@ lint: setup
 	$(VENV)/bin/ruff format --check dressing_sim tests experiments
 	$(VENV)/bin/mypy
 
+# --dist loadfile keeps a test file on one worker, so its module fixtures are built once.
 test: lint
-	$(PY) -m pytest -m "not slow"
+	$(PY) -m pytest -m "not slow" -n $(TEST_JOBS) --dist loadfile
 
 # Longer physics checks, outside the default suite.
 test-slow: setup
