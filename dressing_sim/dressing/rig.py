@@ -38,7 +38,6 @@ from dressing_sim.scene.robot import SIDES
 from dressing_sim.sensing.force import ForceConfig, ForcePipeline, ForceSample, to_world
 from dressing_sim.sensing.safety import SafetyConfig, SafetyMonitor, Tier
 
-_N_WARNING = int(mujoco.mjtWarning.mjNWARNING)
 _WARNING_NAMES = {
     int(v): k.removeprefix("mjWARN_")
     for k, v in mujoco.mjtWarning.__members__.items()
@@ -291,14 +290,16 @@ class DressingRig:
         m, d = self.scene.model, self.scene.data
         t0 = time.perf_counter()
         for _ in range(self.substeps):
-            before = [d.warning[i].number for i in range(_N_WARNING)]
+            # One array read per step: indexing the counters one by one cost 4x as much.
+            before = d.warning.number.copy()
             mujoco.mj_step(m, d)
-            for i in range(_N_WARNING):
-                if d.warning[i].number > before[i]:
-                    raise SimulationUnstable(
-                        f"MuJoCo warning {_WARNING_NAMES[i]} at t = {d.time:.3f} s "
-                        f"({_where(m, i, int(d.warning[i].lastinfo))}; {_fastest(m, d)})"
-                    )
+            raised = np.flatnonzero(d.warning.number > before)
+            if raised.size:
+                i = int(raised[0])
+                raise SimulationUnstable(
+                    f"MuJoCo warning {_WARNING_NAMES[i]} at t = {d.time:.3f} s "
+                    f"({_where(m, i, int(d.warning[i].lastinfo))}; {_fastest(m, d)})"
+                )
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             raise SimulationUnstable(f"non-finite state at t = {d.time:.3f} s")
         self.timing.physics += time.perf_counter() - t0
