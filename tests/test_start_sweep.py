@@ -1,0 +1,80 @@
+"""experiments/start_sweep.py: the asked start pose, pose ranges and the summary."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+import pytest
+from experiment_scripts import load_experiment
+
+from dressing_sim.dressing import perceive as perceive_module
+from dressing_sim.dressing.trial import TrialConfig, grip_offset
+from dressing_sim.errors import ConfigError
+from dressing_sim.scene.compose import SceneOptions, build_scene
+from dressing_sim.users import builtin_user
+
+
+@pytest.fixture(scope="module")
+def ss() -> ModuleType:
+    return load_experiment("start_sweep")
+
+
+def test_perception_starts_at_the_asked_pose_and_is_restored(ss: ModuleType) -> None:
+    profile = builtin_user("user4")
+    config = TrialConfig(jacket="coarse", perception="truth", seed=0)
+    scene = build_scene(profile.body, SceneOptions(jacket="coarse"))
+    sampled = perceive_module._sample_poses(profile, "right", np.random.default_rng([0, 0]))
+    chosen = perceive_module.perceive(scene, profile, config, grip_offset(scene))
+    usual = sampled.index(chosen.summary["right"]["start_pose"])
+    asked = (usual + 1) % len(sampled)
+    with ss.asked_start(asked):
+        got = perceive_module.perceive(scene, profile, config, grip_offset(scene))
+    assert got.summary["right"]["start_pose"] == sampled[asked]
+    # The left arm is perceived as usual, and outside the block so is the right.
+    assert got.summary["left"]["start_pose"] == chosen.summary["left"]["start_pose"]
+    again = perceive_module.perceive(scene, profile, config, grip_offset(scene))
+    assert again.summary["right"]["start_pose"] == sampled[usual]
+
+
+def test_pose_ranges(ss: ModuleType) -> None:
+    assert ss.parse_range("0-3") == [0, 1, 2, 3]
+    assert ss.parse_range("5,2,59") == [5, 2, 59]
+    for bad in ("a-b", "3-60", "-1", "", "7,x"):
+        with pytest.raises(ConfigError, match="--poses"):
+            ss.parse_range(bad)
+
+
+def _row(i: int, flex: float, resisted: bool) -> dict[str, object]:
+    return {
+        "user": "user4",
+        "pose_index": i,
+        "pose": {"shoulder_flex": flex, "shoulder_rot": 0.0, "elbow_flex": 0.1 * i},
+        "hand": [0.4 + 0.01 * i, -0.4, 0.6],
+        "termination": "t_max" if resisted else "converged",
+        "resisted": resisted,
+        "jacket_on": i % 2 == 0,
+    }
+
+
+def _write(folder: Path, rows: list[dict[str, object]]) -> Path:
+    folder.mkdir()
+    (folder / "sweep.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    return folder
+
+
+def test_summary_ranges_and_flips(ss: ModuleType, tmp_path: Path) -> None:
+    flexes = [-0.6, -0.7, -0.8, -0.9, -1.0, -1.1, -1.2, -1.3]
+    rows = [_row(i, f, f > -0.85) for i, f in enumerate(flexes)]
+    out = {"user": "user4", "pose_index": 8, "pose": None, "hand": [0.0, 0.0, 0.0]}
+    a = _write(tmp_path / "a", [*rows, {**out, "termination": "start_out_of_reach"}])
+    # A threshold on one joint separates them, so the tree predicts every left-out pose.
+    assert ss.summarise([a]).splitlines()[2] == "| user4 | 9 | 8 | 3 | 4 | 1.00 | 0.62 |"
+    table = ss.ranges([a], "user4")
+    assert "| shoulder_flex | -0.800 / -0.700 / -0.600 | -1.300 / -1.100 / -0.900 |" in table
+    assert "| hand x | 0.400 / 0.410 / 0.420 | 0.430 / 0.450 / 0.470 |" in table
+    assert "shoulder_rot" not in table and "hand y" not in table  # constant: left out
+    changed = [dict(r, resisted=not r["resisted"]) if r["pose_index"] == 3 else r for r in rows]
+    assert ss.flips([a], [_write(tmp_path / "b", changed)]) == [("user4", 3, False, True)]
