@@ -159,20 +159,23 @@ def predictability(rows: list[dict[str, Any]]) -> tuple[float, float]:
 
 
 def summarise(folders: list[Path]) -> str:
-    """Per user: poses, resisted, armhole on, and how well the start predicts resistance."""
+    """Per user: poses, resisted, safety aborts (with or without a detection before them),
+    armhole on, and how well the start predicts resistance."""
     rows = read_sweeps(folders)
     lines = [
-        "| user | poses | dressed | resisted | armhole on | tree, leave-one-out | majority |",
-        "|---|---|---|---|---|---|---|",
+        "| user | poses | dressed | resisted | safety aborts | armhole on "
+        "| tree, leave-one-out | majority |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for user in sorted({r["user"] for r in rows}):
         mine = [r for r in rows if r["user"] == user]
         ran = _dressed(mine)
         tree, majority = predictability(ran) if ran else (0.0, 0.0)
         on = sum(bool(r["jacket_on"]) for r in ran)
+        aborts = sum(r["termination"] == "safety_abort" for r in ran)
         lines.append(
-            f"| {user} | {len(mine)} | {len(ran)} | {sum(r['resisted'] for r in ran)} | {on} "
-            f"| {tree:.2f} | {majority:.2f} |"
+            f"| {user} | {len(mine)} | {len(ran)} | {sum(r['resisted'] for r in ran)} "
+            f"| {aborts} | {on} | {tree:.2f} | {majority:.2f} |"
         )
     return "\n".join(lines)
 

@@ -53,7 +53,7 @@ def _row(i: int, flex: float, resisted: bool) -> dict[str, object]:
         "pose_index": i,
         "pose": {"shoulder_flex": flex, "shoulder_rot": 0.0, "elbow_flex": 0.1 * i},
         "hand": [0.4 + 0.01 * i, -0.4, 0.6],
-        "termination": "t_max" if resisted else "converged",
+        "termination": "t_max" if resisted else ("safety_abort" if i == 7 else "converged"),
         "resisted": resisted,
         "jacket_on": i % 2 == 0,
     }
@@ -71,7 +71,7 @@ def test_summary_ranges_and_flips(ss: ModuleType, tmp_path: Path) -> None:
     out = {"user": "user4", "pose_index": 8, "pose": None, "hand": [0.0, 0.0, 0.0]}
     a = _write(tmp_path / "a", [*rows, {**out, "termination": "start_out_of_reach"}])
     # A threshold on one joint separates them, so the tree predicts every left-out pose.
-    assert ss.summarise([a]).splitlines()[2] == "| user4 | 9 | 8 | 3 | 4 | 1.00 | 0.62 |"
+    assert ss.summarise([a]).splitlines()[2] == "| user4 | 9 | 8 | 3 | 1 | 4 | 1.00 | 0.62 |"
     table = ss.ranges([a], "user4")
     assert "| shoulder_flex | -0.800 / -0.700 / -0.600 | -1.300 / -1.100 / -0.900 |" in table
     assert "| hand x | 0.400 / 0.410 / 0.420 | 0.430 / 0.450 / 0.470 |" in table
