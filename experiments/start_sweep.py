@@ -40,7 +40,7 @@ from dressing_sim.dressing.experiment import save_config
 from dressing_sim.dressing.trial import TrialConfig, run_trial
 from dressing_sim.errors import ConfigError
 from dressing_sim.io import append_jsonl, ensure_dir
-from dressing_sim.users import builtin_user
+from dressing_sim.users import UserProfile, builtin_user
 
 
 def parse_range(text: str) -> list[int]:
@@ -91,8 +91,8 @@ def asked_start(index: int) -> Iterator[None]:
         perceive_module.fit_movement_space, perceive_module.choose_start = fit, choose
 
 
-def sweep(user: str, poses: list[int], config: TrialConfig, out: Path) -> None:
-    profile = builtin_user(user)
+def sweep(profile: UserProfile, poses: list[int], config: TrialConfig, out: Path) -> None:
+    user = profile.name
     for index in poses:
         try:
             with asked_start(index):
@@ -219,6 +219,17 @@ def main() -> None:
     parser.add_argument("--against", type=Path, nargs="+", help="with --summary: count flips")
     args = parser.parse_args()
     if args.summary:
+        missing = [
+            str(f)
+            for f in [*args.summary, *(args.against or [])]
+            if not (f / "sweep.jsonl").is_file()
+        ]
+        if missing:
+            print(
+                f"error: --summary/--against: no sweep.jsonl in {', '.join(missing)}",
+                file=sys.stderr,
+            )
+            raise SystemExit(2)
         print(summarise(args.summary))
         if args.ranges:
             print(ranges(args.summary, args.ranges))
@@ -233,6 +244,7 @@ def main() -> None:
     try:
         if args.out is None:
             raise ConfigError("--out", "give a folder for sweep.jsonl")
+        profile = builtin_user(args.user)
         poses = parse_range(args.poses)
         config = TrialConfig(
             jacket="coarse",
@@ -247,7 +259,7 @@ def main() -> None:
         raise SystemExit(2) from None
     payload = {"user": args.user, "poses": poses, "trial": config.to_dict()}
     save_config(out, payload, command=" ".join(["python", *sys.argv]))
-    sweep(args.user, poses, config, out)
+    sweep(profile, poses, config, out)
 
 
 if __name__ == "__main__":

@@ -78,3 +78,30 @@ def test_summary_ranges_and_flips(ss: ModuleType, tmp_path: Path) -> None:
     assert "shoulder_rot" not in table and "hand y" not in table  # constant: left out
     changed = [dict(r, resisted=not r["resisted"]) if r["pose_index"] == 3 else r for r in rows]
     assert ss.flips([a], [_write(tmp_path / "b", changed)]) == [("user4", 3, False, True)]
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--user", "user9", "--poses", "0"], "user6"),
+        (["--poses", "60"], "--poses"),
+        (["--summary", "nowhere"], "no sweep.jsonl"),
+    ],
+)
+def test_bad_input_exits_2_and_writes_nothing(
+    ss: ModuleType,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    argv: list[str],
+    needle: str,
+) -> None:
+    out = tmp_path / "out"
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr("sys.argv", ["start_sweep.py", *argv, "--out", str(out)])
+    with pytest.raises(SystemExit) as err:
+        ss.main()
+    assert err.value.code == 2
+    message = capsys.readouterr().err
+    assert needle in message and "Traceback" not in message
+    assert not out.exists()
