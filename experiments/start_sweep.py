@@ -3,6 +3,8 @@
     .venv/bin/python experiments/start_sweep.py --user user4 --poses 0-29 --out results/sweep-a
     .venv/bin/python experiments/start_sweep.py --user user4 --poses 30-59 --out results/sweep-b
     .venv/bin/python experiments/start_sweep.py --summary results/sweep-a results/sweep-b
+    .venv/bin/python experiments/start_sweep.py --user-file experiments/profiles/user4-still.toml \
+        --poses 0-29 --out results/sweep-still-a
 
 Perception samples 60 arm poses from the user's reach box and starts the dressing at the seen
 pose nearest the movement-space GMM's heaviest reachable mean, so which pose becomes the start
@@ -20,6 +22,9 @@ predicts it: the leave-one-out accuracy of a depth-2 decision tree on the start'
 and hand position, beside always guessing the commoner outcome. ``--ranges USER`` adds, per
 feature, its range over the poses that resisted and those that did not; ``--against`` another
 sweep of the same poses (say with ``--w0-offset 0.002``) lists the poses whose outcome changed.
+``--user-file`` sweeps a profile file instead of a built-in user; a variant that keeps the
+user's reach box (``experiments/profiles/user4-still.toml``) samples the same poses, and when
+each side of ``--against`` holds one user, poses are matched by index across the two names.
 The README quotes it (What the physics does, "Which starts catch").
 """
 
@@ -40,7 +45,7 @@ from dressing_sim.dressing.experiment import save_config
 from dressing_sim.dressing.trial import TrialConfig, run_trial
 from dressing_sim.errors import ConfigError
 from dressing_sim.io import append_jsonl, ensure_dir
-from dressing_sim.users import UserProfile, builtin_user
+from dressing_sim.users import UserProfile, builtin_user, load_profile
 
 
 def parse_range(text: str) -> list[int]:
@@ -198,10 +203,77 @@ def ranges(folders: list[Path], user: str) -> str:
     return "\n".join(lines)
 
 
+def _seed(folder: Path) -> int:
+    return int(json.loads((folder / "config.json").read_text())["trial"]["seed"])
+
+
+def auc(score: np.ndarray, positive: np.ndarray) -> float:
+    """P(a positive's score > a negative's), ties counting half (the Mann-Whitney U / n1 n0)."""
+    pos, neg = score[positive], score[~positive]
+    greater = (pos[:, None] > neg[None, :]).sum() + 0.5 * (pos[:, None] == neg[None, :]).sum()
+    return float(greater / (pos.size * neg.size))
+
+
+def central(folders: list[Path], user: str, *, nearest: int = 10) -> str:
+    """Do poses near the GMM's start resist less? Distance of each pose's hand from the start.
+
+    The movement space is fitted again to the sweep's hands in pose order with the sweep's
+    seed, as ``--perception truth`` fits it (the simulator sees every hand), and the start is
+    its heaviest mean: perception's start when the gripper can reach it. Needs all the poses.
+    Prints the poses resisting among the ``nearest`` to it, the AUC of distance for resisting
+    against quiet poses (0.5: distance tells nothing) and a two-sided permutation p-value
+    (10,000 shuffles of the outcomes, seed 0).
+    """
+    from dressing_sim.vision.movement import fit_movement_space
+
+    mine = [f for f in folders if any(r["user"] == user for r in read_sweeps([f]))]
+    seeds = {_seed(f) for f in mine}
+    rows = sorted(
+        (r for r in read_sweeps(mine) if r["user"] == user), key=lambda r: r["pose_index"]
+    )
+    n = perceive_module.N_SAMPLES
+    if [r["pose_index"] for r in rows] != list(range(n)) or len(seeds) != 1:
+        raise ConfigError("--central", f"needs one sweep of all {n} poses of {user} at one seed")
+    hands = np.array([r["hand"] for r in rows], dtype=float)
+    space = fit_movement_space(hands, seed=seeds.pop())
+    start = space.means[int(np.argmax(space.weights))]
+    ran = [i for i, r in enumerate(rows) if r in _dressed(rows)]
+    dist = np.linalg.norm(hands[ran] - start, axis=1)
+    hit = np.array([rows[i]["resisted"] for i in ran])
+    order = np.argsort(dist, kind="stable")
+    close = int(hit[order[:nearest]].sum())
+    line = (
+        f"{user}: the start is nearest pose {rows[ran[order[0]]]['pose_index']}; "
+        f"{close} of the {nearest} poses nearest it resisted ({nearest * hit.mean():.1f} "
+        f"at the sweep's rate, {int(hit.sum())} of {hit.size})"
+    )
+    if 0 < hit.sum() < hit.size:
+        observed = auc(dist, hit)
+        rng = np.random.default_rng(0)
+        shuffled = np.array([auc(dist, rng.permutation(hit)) for _ in range(10_000)])
+        p = float(np.mean(np.abs(shuffled - 0.5) >= abs(observed - 0.5) - 1e-12))
+        line += (
+            f"; median distance {float(np.median(dist[hit])):.3f} m resisting, "
+            f"{float(np.median(dist[~hit])):.3f} m quiet; AUC {observed:.2f}, p = {p:.3f}"
+        )
+    return line
+
+
 def flips(a: list[Path], b: list[Path]) -> list[tuple[str, int, bool, bool]]:
-    """(user, pose, resisted in a, in b) for every pose dressed in both whose outcome changed."""
-    first = {(r["user"], r["pose_index"]): r["resisted"] for r in _dressed(read_sweeps(a))}
-    second = {(r["user"], r["pose_index"]): r["resisted"] for r in _dressed(read_sweeps(b))}
+    """(user, pose, resisted in a, in b) for every pose dressed in both whose outcome changed.
+
+    When ``a`` and ``b`` each hold one user, poses are matched by index whatever the names,
+    so a variant profile compares with its user ("user4 / user4-still").
+    """
+    rows_a, rows_b = _dressed(read_sweeps(a)), _dressed(read_sweeps(b))
+    names_a, names_b = {r["user"] for r in rows_a}, {r["user"] for r in rows_b}
+    if len(names_a) == 1 and len(names_b) == 1 and names_a != names_b:
+        label = f"{names_a.pop()} / {names_b.pop()}"
+        first = {(label, r["pose_index"]): r["resisted"] for r in rows_a}
+        second = {(label, r["pose_index"]): r["resisted"] for r in rows_b}
+    else:
+        first = {(r["user"], r["pose_index"]): r["resisted"] for r in rows_a}
+        second = {(r["user"], r["pose_index"]): r["resisted"] for r in rows_b}
     both = sorted(first.keys() & second.keys())
     return [(u, i, first[u, i], second[u, i]) for u, i in both if first[u, i] != second[u, i]]
 
@@ -209,6 +281,7 @@ def flips(a: list[Path], b: list[Path]) -> list[tuple[str, int, bool, bool]]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--user", default="user4")
+    parser.add_argument("--user-file", type=Path, help="a profile TOML instead of --user")
     parser.add_argument("--poses", default="0-59", help="A-B or a comma list")
     parser.add_argument("--seed", type=int, default=0, help="the trial seed (which poses)")
     parser.add_argument("--t-max", type=int, default=1)
@@ -217,6 +290,9 @@ def main() -> None:
     parser.add_argument("--summary", type=Path, nargs="+", help="sweep folders to summarise")
     parser.add_argument("--ranges", metavar="USER", help="with --summary: one user's features")
     parser.add_argument("--against", type=Path, nargs="+", help="with --summary: count flips")
+    parser.add_argument(
+        "--central", metavar="USER", help="with --summary: resistance by distance from the start"
+    )
     args = parser.parse_args()
     if args.summary:
         missing = [
@@ -233,6 +309,12 @@ def main() -> None:
         print(summarise(args.summary))
         if args.ranges:
             print(ranges(args.summary, args.ranges))
+        if args.central:
+            try:
+                print(central(args.summary, args.central))
+            except ConfigError as err:
+                print(f"error: {err}", file=sys.stderr)
+                raise SystemExit(2) from None
         if args.against:
             changed = flips(args.summary, args.against)
             print(
@@ -244,7 +326,7 @@ def main() -> None:
     try:
         if args.out is None:
             raise ConfigError("--out", "give a folder for sweep.jsonl")
-        profile = builtin_user(args.user)
+        profile = load_profile(args.user_file) if args.user_file else builtin_user(args.user)
         poses = parse_range(args.poses)
         config = TrialConfig(
             jacket="coarse",
@@ -257,7 +339,13 @@ def main() -> None:
     except ConfigError as err:
         print(f"error: {err}", file=sys.stderr)
         raise SystemExit(2) from None
-    payload = {"user": args.user, "poses": poses, "trial": config.to_dict()}
+    payload = {
+        "user": profile.name,
+        "user_file": str(args.user_file) if args.user_file else None,
+        "profile": profile.to_dict(),
+        "poses": poses,
+        "trial": config.to_dict(),
+    }
     save_config(out, payload, command=" ".join(["python", *sys.argv]))
     sweep(profile, poses, config, out)
 

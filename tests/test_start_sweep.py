@@ -78,6 +78,39 @@ def test_summary_ranges_and_flips(ss: ModuleType, tmp_path: Path) -> None:
     assert "shoulder_rot" not in table and "hand y" not in table  # constant: left out
     changed = [dict(r, resisted=not r["resisted"]) if r["pose_index"] == 3 else r for r in rows]
     assert ss.flips([a], [_write(tmp_path / "b", changed)]) == [("user4", 3, False, True)]
+    # A variant profile's sweep of the same poses is matched pose by pose across the names.
+    variant = [dict(r, user="user4-still") for r in changed]
+    assert ss.flips([a], [_write(tmp_path / "c", variant)]) == [
+        ("user4 / user4-still", 3, False, True)
+    ]
+
+
+def test_auc_by_hand(ss: ModuleType) -> None:
+    # Resisting scores 2 and 4 against quiet 1 and 3: three of the four pairs are ordered.
+    assert ss.auc(np.array([1.0, 2.0, 3.0, 4.0]), np.array([False, True, False, True])) == 0.75
+    assert ss.auc(np.array([1.0, 1.0]), np.array([True, False])) == 0.5
+
+
+def test_central_orders_poses_by_distance_from_the_start(ss: ModuleType, tmp_path: Path) -> None:
+    # One Gaussian blob: the movement space has one component, whose mean is the hands' mean.
+    hands = np.array([0.45, -0.4, 0.55]) + 0.05 * np.random.default_rng(3).standard_normal((60, 3))
+    dist = np.linalg.norm(hands - hands.mean(axis=0), axis=1)
+    far = dist > np.median(dist)
+    rows = [
+        {**_row(i, -0.6, bool(far[i])), "hand": hands[i].tolist(), "jacket_on": True}
+        for i in range(60)
+    ]
+    folder = _write(tmp_path / "a", rows)
+    (folder / "config.json").write_text(json.dumps({"trial": {"seed": 0}}))
+    line = ss.central([folder], "user4")
+    nearest = int(np.argmin(dist))
+    assert line.startswith(f"user4: the start is nearest pose {nearest}; 0 of the 10 poses")
+    assert "AUC 1.00, p = 0.000" in line
+    # Poses missing: the fit would not be perception's, so it refuses.
+    part = _write(tmp_path / "b", rows[:30])
+    (part / "config.json").write_text(json.dumps({"trial": {"seed": 0}}))
+    with pytest.raises(ConfigError, match="--central"):
+        ss.central([part], "user4")
 
 
 @pytest.mark.parametrize(
@@ -86,6 +119,7 @@ def test_summary_ranges_and_flips(ss: ModuleType, tmp_path: Path) -> None:
         (["--user", "user9", "--poses", "0"], "user6"),
         (["--poses", "60"], "--poses"),
         (["--summary", "nowhere"], "no sweep.jsonl"),
+        (["--user-file", "nowhere.toml", "--poses", "0"], "user_file"),
     ],
 )
 def test_bad_input_exits_2_and_writes_nothing(
