@@ -111,33 +111,43 @@ def test_builtins_are_distinct() -> None:
     assert [p.name for p in BUILTINS] == list(USER_NAMES)
 
 
-# experiments/profiles/user5-*.toml: user5 with one trait changed each (README, "Update rules
-# from a perception error the force can see"). The comparison means something only if each
-# file changes what it says and nothing else.
-USER5_VARIANTS = {
-    "user5-abd": {("reach", "right")},
-    "user5-traj4": {("trajectory", "right")},
-    "user5-soft": {
-        ("body", k) for k in ("shoulder_stiffness", "elbow_stiffness", "wrist_stiffness")
-    },
-    "user5-ext": {("reach", "right"), ("body", "shoulder_flex_range")},
-    "user5-small": {("body", "stature"), ("body", "mass")},
+# experiments/profiles/: a built-in user with one trait changed each (README, "Update rules
+# from a perception error the force can see" for user5's, "Which starts catch" for the
+# trajectory swaps). A comparison means something only if each file changes what it says and
+# nothing else.
+VARIANTS = {
+    "user5-abd": ("user5", {("reach", "right")}),
+    "user5-traj4": ("user5", {("trajectory", "right")}),
+    "user5-soft": (
+        "user5",
+        {("body", k) for k in ("shoulder_stiffness", "elbow_stiffness", "wrist_stiffness")},
+    ),
+    "user5-ext": ("user5", {("reach", "right"), ("body", "shoulder_flex_range")}),
+    "user5-small": ("user5", {("body", "stature"), ("body", "mass")}),
+    "user4-still": ("user4", {("trajectory", "right")}),
+    "user2-traj4": ("user2", {("trajectory", "right")}),
 }
+# Whose right arm trajectory a trajectory swap takes.
+TRAJECTORY_FROM = {"user5-traj4": "user4", "user4-still": "user2", "user2-traj4": "user4"}
 
 
-@pytest.mark.parametrize("name", sorted(USER5_VARIANTS))
-def test_user5_variants_change_one_trait(name: str) -> None:
+@pytest.mark.parametrize("name", sorted(VARIANTS))
+def test_variants_change_one_trait(name: str) -> None:
     root = Path(__file__).resolve().parents[1]
     variant = load_profile(root / "experiments" / "profiles" / f"{name}.toml").to_dict()
-    base = builtin_user("user5").to_dict()
+    user, traits = VARIANTS[name]
+    base = builtin_user(user).to_dict()
     changed = {
         (section, key)
         for section in ("body", "reach", "trajectory")
         for key in set(base[section]) | set(variant[section])
         if base[section].get(key) != variant[section].get(key)
     }
-    assert changed == USER5_VARIANTS[name]
+    assert changed == traits
     assert variant["user"]["name"] == name
+    if name in TRAJECTORY_FROM:
+        donor = builtin_user(TRAJECTORY_FROM[name]).to_dict()
+        assert variant["trajectory"]["right"] == donor["trajectory"]["right"]
 
 
 def test_builtin_trajectory_characters() -> None:
