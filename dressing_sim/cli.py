@@ -165,10 +165,18 @@ class BenchTrial:
     both_arms: bool = False
     """Run the left arm in physics even though the jacket does not reach it (it drags the
     dressed side), so the time is that of a trial with both arms moving."""
+    timers: bool = False
+    """Run one more trial under MuJoCo's timers: where mj_step's time goes (shares only, the
+    timer callback slows each step) and how many iterations the constraint solver takes."""
     trial: tyro.conf.OmitArgPrefixes[TrialArgs] = field(default_factory=lambda: TrialArgs())
 
     def run(self) -> int:
-        from dressing_sim.dressing.bench import bench_trial, format_bench
+        from dressing_sim.dressing.bench import (
+            bench_trial,
+            format_bench,
+            format_physics,
+            profile_physics,
+        )
 
         integer("repeats", self.repeats, 1)
         config = self.trial.config()
@@ -177,7 +185,9 @@ class BenchTrial:
         result = bench_trial(
             _profile(self.user, None), config, repeats=self.repeats, record=self.record
         )
-        print(format_bench(result), end="")
+        print(format_bench(result), end="", flush=True)
+        if self.timers:
+            print(format_physics(profile_physics(_profile(self.user, None), config)), end="")
         return 0
 
 
