@@ -137,8 +137,12 @@ def read_sweeps(folders: list[Path]) -> list[dict[str, Any]]:
     return [json.loads(line) for f in folders for line in (f / "sweep.jsonl").open()]
 
 
+def _was_dressed(row: dict[str, Any]) -> bool:
+    return row["pose"] is not None and row["termination"] != "unreachable"
+
+
 def _dressed(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    return [r for r in rows if r["pose"] is not None and r["termination"] != "unreachable"]
+    return [r for r in rows if _was_dressed(r)]
 
 
 def _features(rows: list[dict[str, Any]]) -> tuple[list[str], np.ndarray]:
@@ -237,13 +241,15 @@ def central(folders: list[Path], user: str, *, nearest: int = 10) -> str:
     hands = np.array([r["hand"] for r in rows], dtype=float)
     space = fit_movement_space(hands, seed=seeds.pop())
     start = space.means[int(np.argmax(space.weights))]
-    ran = [i for i, r in enumerate(rows) if r in _dressed(rows)]
+    # Perception starts at the seen pose nearest the mean, reachable or not.
+    first = int(np.argmin(np.linalg.norm(hands - start, axis=1)))
+    ran = [i for i, r in enumerate(rows) if _was_dressed(r)]
     dist = np.linalg.norm(hands[ran] - start, axis=1)
     hit = np.array([rows[i]["resisted"] for i in ran])
     order = np.argsort(dist, kind="stable")
     close = int(hit[order[:nearest]].sum())
     line = (
-        f"{user}: the start is nearest pose {rows[ran[order[0]]]['pose_index']}; "
+        f"{user}: the start is nearest pose {rows[first]['pose_index']}; "
         f"{close} of the {nearest} poses nearest it resisted ({nearest * hit.mean():.1f} "
         f"at the sweep's rate, {int(hit.sum())} of {hit.size})"
     )
