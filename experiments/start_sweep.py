@@ -22,6 +22,7 @@ predicts it: the leave-one-out accuracy of a depth-2 decision tree on the start'
 and hand position, beside always guessing the commoner outcome. ``--ranges USER`` adds, per
 feature, its range over the poses that resisted and those that did not; ``--against`` another
 sweep of the same poses (say with ``--w0-offset 0.002``) lists the poses whose outcome changed.
+``--central USER`` asks whether poses near the GMM's start resist less (see :func:`central`).
 ``--user-file`` sweeps a profile file instead of a built-in user; a variant that keeps the
 user's reach box (``experiments/profiles/user4-still.toml``) samples the same poses, and when
 each side of ``--against`` holds one user, poses are matched by index across the two names.
