@@ -5,7 +5,8 @@ from __future__ import annotations
 import mujoco
 import pytest
 
-from dressing_sim.dressing.bench import format_physics, step_stats
+from dressing_sim.dressing.bench import format_physics
+from dressing_sim.scene.bench import step_stats
 from dressing_sim.scene.compose import SceneOptions, build_scene
 
 
@@ -51,3 +52,16 @@ def test_step_stats_restores_mujoco_when_the_run_fails() -> None:
     with pytest.raises(RuntimeError), step_stats():
         raise RuntimeError("the run failed")
     assert mujoco.mj_step is step and mujoco.get_mjcb_time() is None
+
+
+def test_step_stats_restores_a_callback_set_before_it() -> None:
+    def clock() -> int:
+        return 0
+
+    mujoco.set_mjcb_time(clock)
+    try:
+        with step_stats():
+            assert mujoco.get_mjcb_time() is not clock
+        assert mujoco.get_mjcb_time() is clock
+    finally:
+        mujoco.set_mjcb_time(None)

@@ -7,18 +7,14 @@ same machine at the same time. Figures are medians over the repeats.
 
 from __future__ import annotations
 
-import contextlib
 import statistics
 import tempfile
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-import mujoco
-import numpy as np
-
 from dressing_sim.dressing.trial import TrialConfig, run_trial
+from dressing_sim.scene.bench import step_stats
 from dressing_sim.users import UserProfile
 
 
@@ -80,84 +76,6 @@ def bench_trial(
         out["overhead"] = statistics.median(logged) / wall - 1.0
         out["recording_mb"] = statistics.median(sizes) / 1e6
     return out
-
-
-# MuJoCo's timers reported as shares of mj_step: disjoint stages, each with its parts.
-_T = mujoco.mjtTimer
-_TIMERS: dict[str, tuple[mujoco.mjtTimer, dict[str, mujoco.mjtTimer]]] = {
-    "constraint solver": (_T.mjTIMER_CONSTRAINT, {}),
-    "positions": (
-        _T.mjTIMER_POSITION,
-        {
-            "kinematics": _T.mjTIMER_POS_KINEMATICS,
-            "making constraints": _T.mjTIMER_POS_MAKE,
-            "collision": _T.mjTIMER_POS_COLLISION,
-        },
-    ),
-    "velocities": (_T.mjTIMER_VELOCITY, {}),
-}
-
-
-class StepStats:
-    """What :func:`step_stats` saw: solver iterations and constraint rows after each step."""
-
-    def __init__(self) -> None:
-        self.iterations: list[int] = []
-        self.rows: list[int] = []
-        self.equality_rows: list[int] = []
-        self.data: mujoco.MjData | None = None
-
-    def summary(self, iteration_cap: int) -> dict[str, Any]:
-        """Timer shares of mj_step and the solver's iterations and rows over the steps."""
-        it = np.array(self.iterations)
-        out: dict[str, Any] = {
-            "steps": int(it.size),
-            "iterations_median": float(np.median(it)),
-            "iterations_p10": float(np.percentile(it, 10)),
-            "at_cap": float(np.mean(it >= iteration_cap)),
-            "iteration_cap": iteration_cap,
-            "rows_median": float(np.median(self.rows)),
-            "equality_rows_median": float(np.median(self.equality_rows)),
-            "shares": {},
-        }
-        d = self.data
-        # The timers are per MjData and a reset clears them; only a run they saw whole counts.
-        if d is not None and d.timer[_T.mjTIMER_STEP].number == it.size:
-            total = d.timer[_T.mjTIMER_STEP].duration
-            out["shares"] = {
-                stage: (
-                    d.timer[timer].duration / total,
-                    {part: d.timer[t].duration / total for part, t in parts.items()},
-                )
-                for stage, (timer, parts) in _TIMERS.items()
-            }
-        return out
-
-
-@contextlib.contextmanager
-def step_stats() -> Iterator[StepStats]:
-    """Within it, every ``mujoco.mj_step`` is timed by MuJoCo's timers and its solver watched.
-
-    The timer callback is Python, which slows each step, so only the timers' shares mean
-    anything, not their seconds. ``mj_step`` and the callback are restored on exit.
-    """
-    stats = StepStats()
-    step = mujoco.mj_step
-
-    def watched(m: mujoco.MjModel, d: mujoco.MjData, *args: Any) -> None:
-        step(m, d, *args)
-        stats.data = d
-        stats.iterations.append(int(d.solver_niter[0]))
-        stats.rows.append(int(d.nefc))
-        stats.equality_rows.append(int(d.ne))
-
-    mujoco.set_mjcb_time(lambda: time.perf_counter() * 1e6)
-    mujoco.mj_step = watched
-    try:
-        yield stats
-    finally:
-        mujoco.mj_step = step
-        mujoco.set_mjcb_time(None)
 
 
 def profile_physics(profile: UserProfile, config: TrialConfig) -> dict[str, Any]:
