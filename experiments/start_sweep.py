@@ -231,11 +231,9 @@ def central(folders: list[Path], user: str, *, nearest: int = 10) -> str:
     """
     from dressing_sim.vision.movement import fit_movement_space
 
-    mine = [f for f in folders if any(r["user"] == user for r in read_sweeps([f]))]
-    seeds = {_seed(f) for f in mine}
-    rows = sorted(
-        (r for r in read_sweeps(mine) if r["user"] == user), key=lambda r: r["pose_index"]
-    )
+    found = {f: [r for r in read_sweeps([f]) if r["user"] == user] for f in folders}
+    seeds = {_seed(f) for f, rows in found.items() if rows}
+    rows = sorted((r for rows in found.values() for r in rows), key=lambda r: r["pose_index"])
     n = perceive_module.N_SAMPLES
     if [r["pose_index"] for r in rows] != list(range(n)) or len(seeds) != 1:
         raise ConfigError("--central", f"needs one sweep of all {n} poses of {user} at one seed")
