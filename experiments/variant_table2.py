@@ -5,12 +5,14 @@
         --users user1 user2 user3 --out results/snug-a
     .venv/bin/python experiments/variant_table2.py --jacket friction=0.3 --out results/slip-a
     .venv/bin/python experiments/variant_table2.py --rig tether=0.32 --out results/tether-a
+    .venv/bin/python experiments/variant_table2.py --jacket solver_iterations=100 --out results/cg-a
 
-Jacket parameters (``JacketOptions``: armhole size, friction, stiffness...) are part of the
-model, not trial flags, so this script replaces ``SceneOptions.jacket_options`` in its own
-process and runs the trials there (``run_trials`` with one job: its workers are fresh
-interpreters that would not see the change). ``config.json`` holds the trial config (with the
-rig's) and the jacket's options as this process built them. Run two at once on different
+Jacket parameters (``JacketOptions``: armhole size, friction, stiffness, the solver's
+iteration cap...) are part of the model, not trial flags, so this script replaces
+``SceneOptions.jacket_options`` in its own process and runs the trials there (``run_trials``
+with one job: its workers are fresh interpreters that would not see the change).
+``config.json`` holds the trial config (with the rig's) and the jacket's options as this
+process built them. Run two at once on different
 users to use two cores. Everything else is ``dressing-sim experiment --jacket coarse``: Adam,
 vision, the paper's test, seeds 0-4.
 ``experiments/compare_runs.py`` pairs the result with ``results/table2``. The README quotes the
@@ -36,8 +38,13 @@ from dressing_sim.users import builtin_user
 
 
 def parse_settings(items: list[str], options: type, group: str) -> dict[str, Any]:
-    """``name=value`` pairs for the float fields of the dataclass ``options``."""
-    names = [f.name for f in dataclasses.fields(options) if f.type in (float, "float")]
+    """``name=value`` pairs for the number fields of the dataclass ``options``."""
+    kinds = {
+        f.name: (int if f.type in (int, "int") else float)
+        for f in dataclasses.fields(options)
+        if f.type in (float, "float", int, "int")
+    }
+    names = list(kinds)
     out: dict[str, Any] = {}
     for item in items:
         name, sep, value = item.partition("=")
@@ -45,10 +52,12 @@ def parse_settings(items: list[str], options: type, group: str) -> dict[str, Any
             raise InvalidName(f"--{group}", name, names)
         if not sep:
             raise ConfigError(f"--{group} {name}", "give a value as name=value")
+        kind = kinds[name]
         try:
-            out[name] = float(value)
+            out[name] = kind(value)
         except ValueError:
-            raise ConfigError(f"--{group} {name}", f"{value!r} is not a number") from None
+            what = "an integer" if kind is int else "a number"
+            raise ConfigError(f"--{group} {name}", f"{value!r} is not {what}") from None
     return out
 
 

@@ -27,8 +27,16 @@ def test_an_unknown_name_lists_the_valid_ones(vt: ModuleType) -> None:
     with pytest.raises(InvalidName, match="frictoin") as err:
         vt.parse_settings(["frictoin=0.3"], JacketOptions, "jacket")
     assert "friction" in err.value.valid and "armhole_half_width" in err.value.valid
-    # Only float fields: the resolution and the cloth model are chosen elsewhere.
+    # Only number fields: the resolution and the cloth model are chosen elsewhere.
     assert "resolution" not in err.value.valid and "cloth_model" not in err.value.valid
+    assert "solver_iterations" in err.value.valid
+
+
+def test_an_integer_field_parses_to_an_int(vt: ModuleType) -> None:
+    got = vt.parse_settings(["solver_iterations=100"], JacketOptions, "jacket")
+    assert got == {"solver_iterations": 100} and type(got["solver_iterations"]) is int
+    with pytest.raises(ConfigError, match=r"--jacket solver_iterations.*not an integer"):
+        vt.parse_settings(["solver_iterations=1.5"], JacketOptions, "jacket")
 
 
 @pytest.mark.parametrize("item", ["friction", "friction=", "friction=abc"])
