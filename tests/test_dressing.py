@@ -181,6 +181,11 @@ def test_resistance_sources_line_up_with_detections(records: list[dict[str, Any]
         assert all(set(s) == {"cloth", "robot"} and min(s.values()) >= 0.0 for s in sources)
         # Every termination: an abort keeps the detections of the iteration it cut short.
         assert len(sources) == len(arm["detections"])
+        # The signed change each was detected on: |F| is the magnitude the energy adds.
+        changes = arm["resistance_changes"]
+        assert len(changes) == len(sources)
+        for change, det in zip(changes, arm["detections"], strict=True):
+            assert abs(change) == pytest.approx(det["magnitude"], abs=0.0)
 
 
 def test_second_arm_out_of_jacket_reach_is_unreachable() -> None:

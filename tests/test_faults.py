@@ -127,5 +127,7 @@ def test_an_abort_after_a_detection_keeps_the_detection() -> None:
     assert arm["iterations"] == 0 and arm["energies"] == []
     assert [d["iteration"] for d in arm["detections"]] == [1]
     assert len(arm["resistance_sources"]) == len(arm["detections"])
+    # A growing force: the cloth pressing as the path runs below the arm.
+    assert arm["resistance_changes"] == [arm["detections"][0]["magnitude"]]
     # The recording shows it too, at the iteration it belongs to.
     assert sink.logged == [(1, arm["detections"][0]["magnitude"])]

@@ -73,6 +73,10 @@ class PhysicsProbe:
         self.sources: list[dict[str, float]] = []
         """Per resistance returned, in order: the normal contact force on the person from
         the cloth and from the robot at that moment (N; see ``DressingRig.contact_sources``)."""
+        self.changes: list[float] = []
+        """Per resistance returned, in order: the windowed change F it was detected on (N),
+        positive for a force that grew, negative for one that fell (which only
+        ``detect="both"``, the paper's test, counts)."""
 
     @property
     def dim(self) -> int:
@@ -104,6 +108,7 @@ class PhysicsProbe:
         if sample is None:
             return None
         self.sources.append({k: round(v, 3) for k, v in rig.contact_sources().items()})
+        self.changes.append(float(sample.F))
         return Resistance(
             point=here,
             force=sample.F_axes.copy(),

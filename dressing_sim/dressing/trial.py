@@ -206,6 +206,9 @@ class ArmRecord:
     sources: list[dict[str, float]] = field(default_factory=list)
     """Per resistance the probe returned: normal contact force on the person from the cloth
     and from the robot (N)."""
+    changes: list[float] = field(default_factory=list)
+    """Per resistance the probe returned: the windowed change F it was detected on (N);
+    negative when the force fell."""
 
     def to_dict(self) -> dict[str, Any]:
         res = self.result
@@ -235,6 +238,7 @@ class ArmRecord:
             "peak_person_sustained": self.peak_person_sustained,
             "perceived": self.perceived,
             "resistance_sources": self.sources,
+            "resistance_changes": self.changes,
         }
         return out
 
@@ -454,6 +458,7 @@ def _dress_arm(
     sink.log_path("initial", plan.initial_path)
     executed: list[list[list[float]]] = []
     sources: list[dict[str, float]] = []
+    changes: list[float] = []
     result: OptimisationResult | None = None
     termination, message = "converged", ""
     try:
@@ -461,7 +466,7 @@ def _dress_arm(
         w0 = plan.initial_path
         approach(rig, person, side, plan.start_pose, w0, config)
         probe = PhysicsProbe(rig, w0[0])
-        sources = probe.sources
+        sources, changes = probe.sources, probe.changes
 
         def on_iteration(t: int, path: np.ndarray, energy: float, dets: list[Any]) -> None:
             executed.append([p.tolist() for p in probe.executed])
@@ -506,6 +511,7 @@ def _dress_arm(
         dict(rig.peaks.person_sustained),
         plan.perceived,
         sources,
+        changes,
     )
 
 
