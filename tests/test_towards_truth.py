@@ -28,3 +28,18 @@ def test_cosines_by_hand(tt: ModuleType, tmp_path: Path) -> None:
     (tmp_path / "trials.jsonl").write_text(json.dumps(record) + "\n")
     cos = tt.update_cosines(tmp_path)
     assert cos == pytest.approx([1.0, -(2**-0.5)])
+
+
+def test_updates_carry_the_change_they_were_detected_on(tt: ModuleType, tmp_path: Path) -> None:
+    truth = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]
+    detections = [
+        {"point": [0.5, 0.0, 0.1], "updated_point": [0.5, 0.0, 0.05]},  # towards
+        {"point": [0.5, 0.0, 0.1], "updated_point": [0.5, 0.0, 0.15]},  # away
+    ]
+    new = {"truth": truth, "detections": detections, "resistance_changes": [5.5, -6.0]}
+    old = {"truth": truth, "detections": detections}  # a record from before the field
+    lines = [json.dumps({"arms": [arm]}) for arm in (new, old)]
+    (tmp_path / "trials.jsonl").write_text("\n".join(lines) + "\n")
+    got = tt.updates(tmp_path)
+    assert [cos for cos, _ in got] == pytest.approx([1.0, -1.0, 1.0, -1.0])
+    assert [change for _, change in got] == [5.5, -6.0, None, None]
