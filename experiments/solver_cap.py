@@ -7,8 +7,9 @@ The jacket's CG solver stops at ``JacketOptions.solver_iterations`` (30) in abou
 steps of a default-jacket trial (``dressing-sim bench trial --timers``), so its forces are not
 those of a converged solve. This runs the same trial (user, config and seed) with each cap,
 the caps in rotating order in every repeat so that their physics times are ratios measured in
-one run, and prints per cap: the median physics time and its ratio to the built-in cap, how
-often the solver stopped at the cap, and what the trial did (termination, energies, the peak
+one run, and prints per cap: the median physics time, its cost per simulated second against
+the built-in cap's (another cap can end the trial sooner or later), how often the solver
+stopped at the cap, and what the trial did (termination, energies, the peak
 windowed wrist force and the peak force on the person). A difference of outcome on one trial
 says that the cap matters, not by how much over many: ``experiments/variant_table2.py
 --jacket solver_iterations=N`` runs Table II's trials with another cap for that.
