@@ -12,9 +12,8 @@ iteration cap...) are part of the model, not trial flags, so this script replace
 ``SceneOptions.jacket_options`` in its own process and runs the trials there (``run_trials``
 with one job: its workers are fresh interpreters that would not see the change).
 ``config.json`` holds the trial config (with the rig's) and the jacket's options as this
-process built them. Run two at once on different
-users to use two cores. Everything else is ``dressing-sim experiment --jacket coarse``: Adam,
-vision, the paper's test, seeds 0-4.
+process built them. Run two at once on different users to use two cores. Everything else is
+``dressing-sim experiment --jacket coarse``: Adam, vision, the paper's test, seeds 0-4.
 ``experiments/compare_runs.py`` pairs the result with ``results/table2``. The README quotes the
 results (What the physics does, "Model changes tried and reverted").
 """

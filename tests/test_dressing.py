@@ -185,7 +185,7 @@ def test_resistance_sources_line_up_with_detections(records: list[dict[str, Any]
         changes = arm["resistance_changes"]
         assert len(changes) == len(sources)
         for change, det in zip(changes, arm["detections"], strict=True):
-            assert abs(change) == pytest.approx(det["magnitude"], abs=0.0)
+            assert abs(change) == det["magnitude"]
 
 
 def test_second_arm_out_of_jacket_reach_is_unreachable() -> None:
