@@ -43,7 +43,7 @@ from dressing_sim.errors import ConfigError
 from dressing_sim.scene import compose
 from dressing_sim.scene.bench import step_stats
 from dressing_sim.scene.jacket import JacketOptions
-from dressing_sim.users import USER_NAMES, builtin_user
+from dressing_sim.users import USER_NAMES, UserProfile, builtin_user
 
 BUILT_IN_CAP = JacketOptions().solver_iterations
 
@@ -60,7 +60,7 @@ def check_caps(caps: list[int]) -> list[int]:
     return caps
 
 
-def build(profile: Any, config: TrialConfig, cap: int) -> compose.DressingScene:
+def build(profile: UserProfile, config: TrialConfig, cap: int) -> compose.DressingScene:
     scene = compose.build_scene(profile.body, compose.SceneOptions(jacket=config.jacket))
     scene.model.opt.iterations = cap
     return scene
@@ -169,7 +169,7 @@ def outcome(record: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def bench_caps(profile: Any, config: TrialConfig, caps: list[int], repeats: int) -> None:
+def bench_caps(profile: UserProfile, config: TrialConfig, caps: list[int], repeats: int) -> None:
     physics: dict[int, list[float]] = {c: [] for c in caps}
     sim: dict[int, float] = {}
     outcomes: dict[int, dict[str, Any]] = {}
@@ -213,7 +213,7 @@ def bench_caps(profile: Any, config: TrialConfig, caps: list[int], repeats: int)
         )
 
 
-def probe_reading_error(profile: Any, config: TrialConfig) -> None:
+def probe_reading_error(profile: UserProfile, config: TrialConfig) -> None:
     scene = build(profile, config, BUILT_IN_CAP)
     with reading_error(scene.model) as seen:
         record = run_trial(profile, config, scene=scene)

@@ -39,10 +39,6 @@ def updates(run: Path) -> list[tuple[float, float | None]]:
     return out
 
 
-def update_cosines(run: Path) -> list[float]:
-    return [cos for cos, _ in updates(run)]
-
-
 def _line(what: str, cos: np.ndarray) -> str:
     return (
         f"{what}: {len(cos)} updates, {int((cos > 0).sum())} towards the true path "

@@ -26,7 +26,7 @@ def test_cosines_by_hand(tt: ModuleType, tmp_path: Path) -> None:
     ]
     record = {"arms": [{"truth": truth, "detections": detections}]}
     (tmp_path / "trials.jsonl").write_text(json.dumps(record) + "\n")
-    cos = tt.update_cosines(tmp_path)
+    cos = [cos for cos, _ in tt.updates(tmp_path)]
     assert cos == pytest.approx([1.0, -(2**-0.5)])
 
 
