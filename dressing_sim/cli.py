@@ -391,6 +391,9 @@ class TrialArgs:
     """Force window N (samples at 100 Hz)."""
     detect: str = "both"
     """Resistance test: both (|F| > threshold, the paper's) or rising (F > threshold)."""
+    direction: str = "change"
+    """Force vector of a resistance: change ((Fx, Fy, Fz), the paper's) or signed (turned
+    by the sign of F, so a falling force points the way the load pushed)."""
     sensor_noise: float = 0.3
     """Per-axis wrist sensor noise (N); 0 turns it off."""
     warn: float = 15.0
@@ -422,7 +425,12 @@ class TrialArgs:
             jacket=self.jacket,
             perception=self.perception,
             sensor_noise=self.sensor_noise,
-            force=ForceConfig(threshold=self.threshold, window=self.window, detect=self.detect),
+            force=ForceConfig(
+                threshold=self.threshold,
+                window=self.window,
+                detect=self.detect,
+                direction=self.direction,
+            ),
             safety=SafetyConfig(warn=self.warn, abort=self.abort),
             approach=self.approach,
             w0_offset=self.w0_offset,

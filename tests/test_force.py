@@ -222,3 +222,30 @@ def test_unknown_detect_mode_lists_the_valid_ones() -> None:
     with pytest.raises(ConfigError) as err:
         ForceConfig(detect="sideways")
     assert err.value.field == "detect" and "both" in str(err.value) and "rising" in str(err.value)
+
+
+def test_a_signed_direction_turns_a_falling_force_back_to_the_load() -> None:
+    # A load of 10 N pushing along +z comes on, then lets go: the rise's change points along
+    # the load, the fall's against it; "signed" turns the fall's to point along it again.
+    pipe = _tared(ForceConfig())
+    loaded = WEIGHT + np.array([0.0, 0.0, 10.0])
+    held = [pipe.update(loaded) for _ in range(30)]
+    rise = held[0]
+    pipe.restart(held[-1])
+    fall = pipe.update(WEIGHT)
+    assert rise.F > 0 and fall.F < 0
+    change, signed = ForceConfig(), ForceConfig(direction="signed")
+    np.testing.assert_array_equal(change.vector(rise.F, rise.F_axes), rise.F_axes)
+    np.testing.assert_array_equal(signed.vector(rise.F, rise.F_axes), rise.F_axes)
+    np.testing.assert_array_equal(change.vector(fall.F, fall.F_axes), fall.F_axes)
+    np.testing.assert_array_equal(signed.vector(fall.F, fall.F_axes), -fall.F_axes)
+    assert np.sign(signed.vector(fall.F, fall.F_axes)[2]) == np.sign(rise.F_axes[2])
+    # A copy: the probe's vector is not the sample's array.
+    assert signed.vector(rise.F, rise.F_axes) is not rise.F_axes
+
+
+def test_unknown_direction_lists_the_valid_ones() -> None:
+    with pytest.raises(ConfigError) as err:
+        ForceConfig(direction="backwards")
+    assert err.value.field == "direction"
+    assert "change" in str(err.value) and "signed" in str(err.value)

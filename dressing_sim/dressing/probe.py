@@ -111,7 +111,7 @@ class PhysicsProbe:
         self.changes.append(float(sample.F))
         return Resistance(
             point=here,
-            force=sample.F_axes.copy(),
+            force=rig.force_config.vector(sample.F, sample.F_axes),
             magnitude=abs(sample.F),
             at_goal=bool(np.linalg.norm(here - goal) < 0.5 * rig.motion.step),
         )

@@ -116,6 +116,7 @@ class TrialConfig:
             noise_std=self.sensor_noise,
             noise_seed=self.seed,
             detect=f.detect,
+            direction=f.direction,
         )
 
     def to_dict(self) -> dict[str, Any]:

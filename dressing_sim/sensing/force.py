@@ -22,6 +22,9 @@ Conventions
   a sustained load. Resistance when ``|F| > threshold`` (tau_f), or with ``detect="rising"``
   only when ``F > threshold``. The telescoped form is what is computed: it is exact up to
   one rounding and does not drift.
+* Direction. A resistance's vector is ``(Fx, Fy, Fz)``, as in the paper. When the load lets
+  go (F < 0) that change points against the load, so Algorithm 1 moves the path the wrong
+  way; ``direction="signed"`` turns it by the sign of F.
 * Warm-up. Right after a tare the window is empty; the value before the first sample is
   the tared zero (``g = 0``, ``f = 0``), so a step straight after a tare is detected at
   its first sample. Before any tare, the tare is zero.
@@ -54,6 +57,9 @@ FloatArray = NDArray[np.float64]
 #: Values of ``ForceConfig.detect``.
 DETECT_MODES: tuple[str, ...] = ("both", "rising")
 
+#: Values of ``ForceConfig.direction``.
+DIRECTIONS: tuple[str, ...] = ("change", "signed")
+
 #: Per-axis noise (N, standard deviation) of a realistic wrist force/torque sensor on a
 #: moving arm. Basis (approximate): commercial 6-axis wrist sensors specify about 0.03-0.1 N
 #: force noise at rest (for example Robotiq FT 300: 0.1 N; OnRobot HEX: about 0.035 N); we
@@ -82,6 +88,11 @@ class ForceConfig:
     detect: str = "both"
     """Which changes count as resistance: "both" (|F| > threshold, the paper's test, so a
     force that drops also counts) or "rising" (F > threshold: only a growing force)."""
+    direction: str = "change"
+    """Which way a resistance's force vector points: "change" ((Fx, Fy, Fz), the paper's) or
+    "signed" ((Fx, Fy, Fz) times the sign of F, so that a falling force, the load letting go,
+    points the way the load pushed rather than against it). The same as "change" with
+    detect="rising", where F is always positive."""
 
     def __post_init__(self) -> None:
         real("rate_hz", self.rate_hz, 1.0, 1000.0, "Hz")
@@ -91,11 +102,18 @@ class ForceConfig:
         integer("noise_seed", self.noise_seed, 0)
         if self.detect not in DETECT_MODES:
             raise InvalidName("detect", str(self.detect), DETECT_MODES)
+        if self.direction not in DIRECTIONS:
+            raise InvalidName("direction", str(self.direction), DIRECTIONS)
 
     def level(self, F: ArrayLike) -> FloatArray:
         """What the threshold is compared with: F itself ("rising") or |F| ("both")."""
         F = np.asarray(F, dtype=np.float64)
         return F if self.detect == "rising" else np.abs(F)
+
+    def vector(self, F: float, F_axes: ArrayLike) -> FloatArray:
+        """The force vector of a resistance detected on the windowed F and (Fx, Fy, Fz)."""
+        axes = np.array(F_axes, dtype=np.float64)
+        return -axes if self.direction == "signed" and F < 0.0 else axes
 
     def exceeds(self, F: float, limit: float | None = None) -> bool:
         """Is a windowed value F a resistance against ``limit`` (default: the threshold)?"""
