@@ -38,10 +38,10 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from dressing_sim.dressing.bench import profile_physics
 from dressing_sim.dressing.trial import TrialConfig, run_trial
 from dressing_sim.errors import ConfigError
 from dressing_sim.scene import compose
-from dressing_sim.scene.bench import step_stats
 from dressing_sim.scene.jacket import JacketOptions
 from dressing_sim.users import USER_NAMES, UserProfile, builtin_user
 
@@ -196,9 +196,7 @@ def bench_caps(profile: UserProfile, config: TrialConfig, caps: list[int], repea
     print("|---|---|---|---|---|---|---|---|")
     for cap in caps:
         # The timers' callback slows every step, so the solver is watched in a trial of its own.
-        with step_stats() as stats:
-            run_trial(profile, config, scene=build(profile, config, cap))
-        solver = stats.summary(cap)
+        solver = profile_physics(profile, config, scene=build(profile, config, cap))
         ratio = f"{rate[cap] / rate[BUILT_IN_CAP]:.2f}x" if BUILT_IN_CAP in caps else "-"
         arms = "; ".join(
             f"{a['side']} {a['termination']} {a['energies']} N, wrist {a['peak_wrist_windowed']} N"

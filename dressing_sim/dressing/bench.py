@@ -15,6 +15,7 @@ from typing import Any
 
 from dressing_sim.dressing.trial import TrialConfig, run_trial
 from dressing_sim.scene.bench import step_stats
+from dressing_sim.scene.compose import DressingScene
 from dressing_sim.users import UserProfile
 
 
@@ -78,11 +79,15 @@ def bench_trial(
     return out
 
 
-def profile_physics(profile: UserProfile, config: TrialConfig) -> dict[str, Any]:
-    """One more trial under :func:`step_stats`: where mj_step's time goes, and the solver."""
+def profile_physics(
+    profile: UserProfile, config: TrialConfig, *, scene: DressingScene | None = None
+) -> dict[str, Any]:
+    """One more trial under :func:`step_stats`: where mj_step's time goes, and the solver.
+
+    ``scene`` is built for the trial when not given (give one to change its model first)."""
     from dressing_sim.scene.compose import SceneOptions, build_scene
 
-    scene = build_scene(profile.body, SceneOptions(jacket=config.jacket))
+    scene = scene or build_scene(profile.body, SceneOptions(jacket=config.jacket))
     with step_stats() as stats:
         run_trial(profile, config, scene=scene)
     return stats.summary(int(scene.model.opt.iterations))
