@@ -4,16 +4,21 @@
 
 For every detection in every arm of ``trials.jsonl``: the step is the updated point minus the
 detected point, the way back is the nearest point of the arm's ground-truth polyline minus the
-detected point; the update steps towards the true path when cos(step, way back) > 0. Records
-with ``resistance_changes`` are also counted apart by whether the detection was on a rising or
-a falling force. The README quotes these counts and the median cosine (What the physics does;
-From a perception error).
+detected point; the update steps towards the true path when cos(step, way back) > 0. A step
+towards the path can still overshoot it, so each update is also judged by whether the updated
+point ends closer to the path than the detected point was. Records with
+``resistance_changes`` are also counted apart by whether the detection was on a rising or a
+falling force, and a run of several update rules (``--compare-optimisers``) rule by rule. The
+README quotes these counts and the median cosine (What the physics does; From a perception
+error).
 """
 
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -21,9 +26,24 @@ from dressing_sim.dressing.experiment import TRIALS_FILE, read_trials
 from dressing_sim.synthetic.geometry import Polyline
 
 
-def updates(run: Path) -> list[tuple[float, float | None]]:
-    """Per update: its cosine with the way back to the true path, and the windowed change the
-    detection was made on (None in records from before ``resistance_changes``)."""
+class Update(NamedTuple):
+    """One path update, judged against the arm's ground-truth path."""
+
+    optimiser: str
+    cos: float
+    """Cosine between the step and the way back to the true path."""
+    change: float | None
+    """Windowed change F it was detected on, N (None in records before ``resistance_changes``)."""
+    before: float
+    """Distance from the detected point to the true path, m."""
+    after: float
+    """Distance from the updated point to the true path, m."""
+    step: float
+    """Length of the step, m."""
+
+
+def updates(run: Path) -> list[Update]:
+    """Every update of every arm in ``run``; a zero step or a point on the true path is skipped."""
     out = []
     for record in read_trials(run / TRIALS_FILE):
         for arm in record["arms"]:
@@ -31,19 +51,47 @@ def updates(run: Path) -> list[tuple[float, float | None]]:
             changes = arm.get("resistance_changes") or [None] * len(arm["detections"])
             for det, change in zip(arm["detections"], changes, strict=True):
                 p = np.asarray(det["point"], dtype=float)
-                step = np.asarray(det["updated_point"], dtype=float) - p
-                back = truth.closest(p[None])[0][0] - p
+                q = np.asarray(det["updated_point"], dtype=float)
+                step, back = q - p, truth.closest(p[None])[0][0] - p
                 if np.linalg.norm(step) > 1e-12 and np.linalg.norm(back) > 1e-9:
-                    cos = float(step @ back / np.linalg.norm(step) / np.linalg.norm(back))
-                    out.append((cos, change))
+                    after = float(np.linalg.norm(truth.closest(q[None])[0][0] - q))
+                    out.append(
+                        Update(
+                            optimiser=str(record.get("optimiser", "")),
+                            cos=float(step @ back / np.linalg.norm(step) / np.linalg.norm(back)),
+                            change=change,
+                            before=float(np.linalg.norm(back)),
+                            after=after,
+                            step=float(np.linalg.norm(step)),
+                        )
+                    )
     return out
 
 
-def _line(what: str, cos: np.ndarray) -> str:
+def summary(what: str, got: list[Update]) -> str:
+    """One line of counts over ``got`` (not empty)."""
+    cos = np.array([u.cos for u in got])
+    closer = np.array([u.after < u.before for u in got])
     return (
-        f"{what}: {len(cos)} updates, {int((cos > 0).sum())} towards the true path "
-        f"({100 * np.mean(cos > 0):.0f}%), median cos {np.median(cos):.2f}"
+        f"{what}: {len(got)} updates, {int((cos > 0).sum())} towards the true path "
+        f"({100 * np.mean(cos > 0):.0f}%), median cos {np.median(cos):.2f}; "
+        f"{int(closer.sum())} end closer to it ({100 * np.mean(closer):.0f}%); "
+        f"median step {100 * np.median([u.step for u in got]):.1f} cm "
+        f"from {100 * np.median([u.before for u in got]):.1f} cm off"
     )
+
+
+def _print(what: str, got: list[Update], indent: str = "") -> None:
+    print(indent + summary(what, got))
+    # A falling force's (Fx, Fy, Fz) points the other way, so its update is counted apart.
+    keeps: tuple[tuple[str, Callable[[float], bool]], ...] = (
+        ("rising", lambda c: c > 0),
+        ("falling", lambda c: c < 0),
+    )
+    for sign, keep in keeps:
+        part = [u for u in got if u.change is not None and keep(u.change)]
+        if part:
+            print(indent + "  " + summary(f"from a {sign} force", part))
 
 
 def main() -> None:
@@ -54,12 +102,11 @@ def main() -> None:
         if not got:
             print(f"{run}: no updates")
             continue
-        print(_line(str(run), np.array([cos for cos, _ in got])))
-        # A falling force's (Fx, Fy, Fz) points the other way, so its update is counted apart.
-        for what, keep in (("rising", lambda c: c > 0), ("falling", lambda c: c < 0)):
-            cos = np.array([cos for cos, change in got if change is not None and keep(change)])
-            if len(cos):
-                print("  " + _line(f"from a {what} force", cos))
+        _print(str(run), got)
+        rules = sorted({u.optimiser for u in got})
+        if len(rules) > 1:
+            for rule in rules:
+                _print(rule, [u for u in got if u.optimiser == rule], indent="  ")
 
 
 if __name__ == "__main__":

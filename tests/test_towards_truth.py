@@ -26,8 +26,11 @@ def test_cosines_by_hand(tt: ModuleType, tmp_path: Path) -> None:
     ]
     record = {"arms": [{"truth": truth, "detections": detections}]}
     (tmp_path / "trials.jsonl").write_text(json.dumps(record) + "\n")
-    cos = [cos for cos, _ in tt.updates(tmp_path)]
-    assert cos == pytest.approx([1.0, -(2**-0.5)])
+    got = tt.updates(tmp_path)
+    assert [u.cos for u in got] == pytest.approx([1.0, -(2**-0.5)])
+    assert [u.before for u in got] == pytest.approx([0.1, 0.1])
+    assert [u.after for u in got] == pytest.approx([0.05, 0.05**0.5])
+    assert [u.step for u in got] == pytest.approx([0.05, 0.02**0.5])
 
 
 def test_updates_carry_the_change_they_were_detected_on(tt: ModuleType, tmp_path: Path) -> None:
@@ -41,5 +44,25 @@ def test_updates_carry_the_change_they_were_detected_on(tt: ModuleType, tmp_path
     lines = [json.dumps({"arms": [arm]}) for arm in (new, old)]
     (tmp_path / "trials.jsonl").write_text("\n".join(lines) + "\n")
     got = tt.updates(tmp_path)
-    assert [cos for cos, _ in got] == pytest.approx([1.0, -1.0, 1.0, -1.0])
-    assert [change for _, change in got] == [5.5, -6.0, None, None]
+    assert [u.cos for u in got] == pytest.approx([1.0, -1.0, 1.0, -1.0])
+    assert [u.change for u in got] == [5.5, -6.0, None, None]
+
+
+def test_a_step_towards_the_path_can_overshoot_it(tt: ModuleType, tmp_path: Path) -> None:
+    # 2 cm above the truth, a 12 cm step straight down (SGD's 0.02 m/N x 6 N) points towards
+    # the path and ends 10 cm beyond it; a 1 cm step ends closer.
+    truth = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]
+    detections = [
+        {"point": [0.5, 0.0, 0.02], "updated_point": [0.5, 0.0, -0.10]},
+        {"point": [0.5, 0.0, 0.02], "updated_point": [0.5, 0.0, 0.01]},
+    ]
+    record = {"optimiser": "sgd", "arms": [{"truth": truth, "detections": detections}]}
+    (tmp_path / "trials.jsonl").write_text(json.dumps(record) + "\n")
+    got = tt.updates(tmp_path)
+    assert [u.cos for u in got] == pytest.approx([1.0, 1.0])
+    assert [u.after < u.before for u in got] == [False, True]
+    assert {u.optimiser for u in got} == {"sgd"}
+    line = tt.summary("run", got)
+    assert "2 updates, 2 towards the true path (100%)" in line
+    assert "1 end closer to it (50%)" in line
+    assert "median step 6.5 cm from 2.0 cm off" in line
