@@ -374,7 +374,7 @@ class TrialArgs:
     """Update rule: adam, sgd, momentum, adagrad, rmsprop, or your own as MODULE:CLASS or
     FILE.py:CLASS."""
     learning_rate: float = 0.02
-    """Learning rate of the rule (m)."""
+    """Learning rate of the rule (m; m per N for sgd and momentum)."""
     t_max: int = 8
     """Most iterations per arm."""
     tau_energy: float = 0.0

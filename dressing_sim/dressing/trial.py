@@ -53,8 +53,9 @@ class TrialConfig:
     """Update rule: adam, sgd, momentum, adagrad, rmsprop, or your own as MODULE:CLASS or
     FILE.py:CLASS (see :func:`dressing_sim.optim.rules.resolve_rule`)."""
     learning_rate: float = 0.02
-    """Learning rate of the update rule (m per unit step; for Adam about the first step
-    per axis); 1e-4-0.2."""
+    """Learning rate of the update rule; 1e-4-0.2. In m for adam, adagrad and rmsprop, whose
+    steps are normalised (Adam's first step is about this per axis); in m per N for sgd and
+    momentum, whose step is this times the force (0.02 moves a 5 N detection 0.1 m)."""
     t_max: int = 8
     """Most iterations per arm (the paper's robot: 8); 1-50."""
     tau_energy: float = 0.0

@@ -51,7 +51,8 @@ class UpdateRule(ABC):
     state_keys: ClassVar[tuple[str, ...]] = ()
 
     learning_rate: float = 0.1
-    """Step size alpha (path units per unit of normalised force; for SGD, per unit force)."""
+    """Step size alpha: path units per unit of normalised force (Adam, Adagrad, RMSProp), per
+    unit of force for SGD and momentum, whose step grows with the force."""
 
     def __post_init__(self) -> None:
         real("learning_rate", self.learning_rate, 0.0, lo_open=True)
