@@ -535,6 +535,29 @@ class Dress:
         return 0
 
 
+def _rule_rates(items: Sequence[str], names: Sequence[str]) -> dict[str, float]:
+    """``RULE=RATE`` items as a mapping; each rule must be one the experiment runs, once."""
+    from dressing_sim.errors import InvalidName
+
+    rates: dict[str, float] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise ConfigError("rule_rates", f"expected RULE=RATE, got {item!r}")
+        if name not in names:
+            raise InvalidName("rule_rates", name, names)
+        if name in rates:
+            raise ConfigError("rule_rates", f"{name!r} is given twice")
+        rate: object = value  # a string that is no number is refused as itself
+        try:
+            rate = float(value)
+        except ValueError:
+            pass
+        # The range of TrialConfig.learning_rate, under this flag's name.
+        rates[name] = real(f"rule_rates: {name}", rate, 1e-4, 0.2)
+    return rates
+
+
 @dataclass(frozen=True, kw_only=True)
 class Experiment:
     """The paper's Table II: the six built-in users x trials; or all five rules on them."""
@@ -548,6 +571,9 @@ class Experiment:
     extra_optimisers: tuple[str, ...] = ()
     """Your own update rules (MODULE:CLASS or FILE.py:CLASS), run on the same users and seeds
     after the others."""
+    rule_rates: tuple[str, ...] = ()
+    """Learning rates of single rules as RULE=RATE, instead of --learning-rate for that rule
+    (e.g. sgd=0.004 momentum=0.004: sgd's and momentum's rate is in m per N)."""
     jobs: int = 0
     """Worker processes (0: one per core)."""
     out: Path = Path("results/experiment")
@@ -558,15 +584,26 @@ class Experiment:
     """Recording: off, spawn, save FILE.rrd or connect URL (needs --jobs 1)."""
     trial: tyro.conf.OmitArgPrefixes[TrialArgs] = field(default_factory=TrialArgs)
 
+    def configs(self) -> list[Any]:
+        """One checked TrialConfig per update rule, in the order they run."""
+        from dressing_sim.optim.rules import RULES
+
+        names = tuple(RULES) if self.compare_optimisers else (self.trial.optimiser,)
+        names += tuple(n for n in self.extra_optimisers if n not in names)
+        rates = _rule_rates(self.rule_rates, names)
+        configs = [self.trial.config(n) for n in names]
+        return [
+            replace(c, learning_rate=rates.get(n, c.learning_rate))
+            for n, c in zip(names, configs, strict=True)
+        ]
+
     def run(self) -> int:
         from dressing_sim.dressing.experiment import save_config
         from dressing_sim.io import ensure_dir
-        from dressing_sim.optim.rules import RULES
 
         profiles = [_profile(u, None) for u in self.users]
-        names = tuple(RULES) if self.compare_optimisers else (self.trial.optimiser,)
-        names += tuple(n for n in self.extra_optimisers if n not in names)
-        configs = [self.trial.config(n) for n in names]
+        configs = self.configs()
+        names = [c.optimiser for c in configs]
         out = ensure_dir(self.out)
         sink = _rerun_sink(self.rerun, "experiment")
         save_config(
@@ -575,6 +612,7 @@ class Experiment:
                 "users": list(self.users),
                 "optimisers": list(names),
                 "trial": configs[0].to_dict(),
+                "learning_rates": {n: c.learning_rate for n, c in zip(names, configs, strict=True)},
                 "trials": self.trials,
             },
             rules=names,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -127,6 +128,15 @@ def test_the_cli_defaults_are_the_trial_defaults() -> None:
         (["dress", "--rerun", "save", "x.txt"], "rerun"),
         (["dress", "--user-file", "/nonexistent/u.toml"], "user_file"),
         (["experiment", "--users", "user1", "ghost"], "user: unknown value 'ghost'"),
+        (
+            ["experiment", "--compare-optimisers", "--rule-rates", "newton=0.1"],
+            "rule_rates: unknown value 'newton'; valid values are: sgd, momentum",
+        ),
+        (["experiment", "--rule-rates", "sgd=0.004"], "valid values are: adam"),
+        (["experiment", "--rule-rates", "adam"], "rule_rates: expected RULE=RATE"),
+        (["experiment", "--rule-rates", "adam=fast"], "rule_rates: adam: must be a finite"),
+        (["experiment", "--rule-rates", "adam=0.5"], "rule_rates: adam: must be a finite"),
+        (["experiment", "--rule-rates", "adam=0.01", "adam=0.02"], "'adam' is given twice"),
         (["user", "show", "ghost"], "user: unknown value 'ghost'"),
         (["user", "new", "--seed", "1", "--out", "u.txt"], "out"),
     ],
@@ -349,3 +359,20 @@ def test_the_summary_lists_users_in_natural_order(records: list[dict[str, Any]])
         "random10",
         "user1",
     ]
+
+
+def test_rule_rates_set_one_rules_rate_and_are_saved(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import dressing_sim.cli as cli
+
+    ran: list[Any] = []
+    monkeypatch.setattr(cli, "_run_and_summarise", lambda _p, configs, *_a: ran.extend(configs))
+    out = tmp_path / "o"
+    argv = ["experiment", "--compare-optimisers", "--learning-rate", "0.03"]
+    assert main([*argv, "--rule-rates", "sgd=0.004", "momentum=0.005", "--out", str(out)]) == 0
+    rates = {"sgd": 0.004, "momentum": 0.005, "adagrad": 0.03, "rmsprop": 0.03, "adam": 0.03}
+    assert {c.optimiser: c.learning_rate for c in ran} == rates
+    # Nothing else differs between the rules' configs.
+    assert len({replace(c, optimiser="adam", learning_rate=0.03) for c in ran}) == 1
+    assert json.loads((out / "config.json").read_text())["learning_rates"] == rates
