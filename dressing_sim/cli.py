@@ -35,7 +35,7 @@ class Synthetic:
     def run(self) -> int:
         from dressing_sim.synthetic.runner import run_synthetic
 
-        sink = _rerun_sink(self.rerun, "synthetic")
+        sink = _rerun_sink(_rerun_target(self.rerun), "synthetic")
         integer("rerun_pairs", self.rerun_pairs, 0)
         result = run_synthetic(self.config, self.out, figures=self.figures)
         print(result["table"], end="")
@@ -286,10 +286,16 @@ class Snapshot:
         return 0
 
 
-def _rerun_sink(tokens: tuple[str, ...], name: str) -> Any:
-    from dressing_sim.record.sink import open_sink, parse_rerun_target
+def _rerun_target(tokens: tuple[str, ...]) -> Any:
+    """The checked --rerun target; parsed before anything is written, opened after."""
+    from dressing_sim.record.sink import parse_rerun_target
 
-    target = parse_rerun_target(tokens)
+    return parse_rerun_target(tokens)
+
+
+def _rerun_sink(target: Any, name: str) -> Any:
+    from dressing_sim.record.sink import open_sink
+
     return None if target.mode == "off" else open_sink(target, recording_name=name)
 
 
@@ -514,13 +520,15 @@ class Dress:
 
         profile = _profile(self.user, self.user_file, self.random_user)
         config = self.trial.config()
+        target = _rerun_target(self.rerun)
         out = ensure_dir(self.out)
-        sink = _rerun_sink(self.rerun, f"dress {profile.name}")
         save_config(
             out,
             {"user": profile.to_dict(), "trial": config.to_dict(), "trials": self.trials},
             rules=[config.optimiser],
+            resume=self.resume,
         )
+        sink = _rerun_sink(target, f"dress {profile.name}")
         records = _run_and_summarise(
             [profile],
             [config],
@@ -604,8 +612,8 @@ class Experiment:
         profiles = [_profile(u, None) for u in self.users]
         configs = self.configs()
         names = [c.optimiser for c in configs]
+        target = _rerun_target(self.rerun)
         out = ensure_dir(self.out)
-        sink = _rerun_sink(self.rerun, "experiment")
         save_config(
             out,
             {
@@ -616,7 +624,9 @@ class Experiment:
                 "trials": self.trials,
             },
             rules=names,
+            resume=self.resume,
         )
+        sink = _rerun_sink(target, "experiment")
         title = "Physics Table I: update rules" if len(names) > 1 else "Table II"
         _run_and_summarise(profiles, configs, self.trials, out, self.jobs, self.resume, sink, title)
         return 0

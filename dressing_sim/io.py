@@ -76,6 +76,11 @@ def write_json_atomic(path: Path, payload: Any, *, indent: int | None = 2) -> No
     write_text_atomic(path, json.dumps(payload, indent=indent, default=_plain) + "\n")
 
 
+def json_plain(payload: Any) -> Any:
+    """``payload`` as it reads back from JSON: tuples as lists, numpy values as Python ones."""
+    return json.loads(json.dumps(payload, default=_plain))
+
+
 def append_jsonl(path: Path, record: Any) -> None:
     """Append one JSON line and flush it to disk, so an interrupted run keeps it."""
     with open(path, "a") as fh:

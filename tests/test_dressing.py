@@ -376,3 +376,53 @@ def test_rule_rates_set_one_rules_rate_and_are_saved(
     # Nothing else differs between the rules' configs.
     assert len({replace(c, optimiser="adam", learning_rate=0.03) for c in ran}) == 1
     assert json.loads((out / "config.json").read_text())["learning_rates"] == rates
+
+
+def test_resume_conflicts_name_what_would_change_the_trials() -> None:
+    from dressing_sim.dressing.experiment import resume_conflicts
+    from dressing_sim.io import json_plain
+
+    config = TrialConfig(optimiser="sgd", jacket="coarse")
+    trial = json_plain(config.to_dict())
+    old = {"users": ["user1"], "optimisers": ["sgd"], "trial": trial, "trials": 2}
+    assert resume_conflicts(old, old) == []
+    # More users, rules or trials add trials; a rule's rate as the trial's rate is the same.
+    more = {**old, "users": ["user1", "user2"], "optimisers": ["sgd", "adam"], "trials": 5}
+    assert resume_conflicts(old, {**more, "learning_rates": {"sgd": 0.02, "adam": 0.02}}) == []
+    assert resume_conflicts(old, {**more, "learning_rates": {"sgd": 0.004, "adam": 0.02}}) == [
+        "learning rate of sgd"
+    ]
+    other = json_plain(replace(config, jacket="default", seed=3).to_dict())
+    assert resume_conflicts(old, {**old, "trial": other}) == ["trial.jacket", "trial.seed"]
+    force = {**trial, "force": {**trial["force"], "direction": "signed"}}
+    assert resume_conflicts(old, {**old, "trial": force}) == ["trial.force.direction"]
+    assert resume_conflicts({**old, "user": {"name": "a"}}, {**old, "user": {"name": "b"}}) == [
+        "user"
+    ]
+    own = {"spec": "mine.py:Rule", "class": "Rule", "file": "mine.py"}
+    assert resume_conflicts(
+        {**old, "own_rules": [{**own, "sha256": "1"}]},
+        {**old, "own_rules": [{**own, "sha256": "2"}]},
+    ) == ["code of mine.py:Rule"]
+
+
+def test_resume_with_other_settings_is_refused_and_keeps_the_run(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import dressing_sim.cli as cli
+
+    monkeypatch.setattr(cli, "_run_and_summarise", lambda *_a: [])
+    monkeypatch.setattr(cli, "_arm_notes", lambda _r: "")
+    out = tmp_path / "o"
+    assert main(["dress", "--user", "user2", "--jacket", "coarse", "--out", str(out)]) == 0
+    saved = (out / "config.json").read_text()
+    again = ["dress", "--user", "user2", "--resume", "--out", str(out)]
+    assert main([*again, "--jacket", "coarse", "--trials", "3"]) == 0
+    capsys.readouterr()
+    assert main([*again, "--rerun", "save", str(tmp_path / "r.rrd")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "resume" in err[0] and "(trial.jacket)" in err[0]
+    assert json.loads((out / "config.json").read_text())["trial"] == json.loads(saved)["trial"]
+    assert not (tmp_path / "r.rrd").exists()
+    # Without --resume the run starts afresh, so any settings go.
+    assert main(["dress", "--user", "user2", "--out", str(out)]) == 0

@@ -28,6 +28,7 @@ from dressing_sim.errors import ConfigError, DatasetError
 from dressing_sim.io import (
     append_jsonl,
     ensure_dir,
+    json_plain,
     save_figure,
     write_json_atomic,
     write_text_atomic,
@@ -282,21 +283,92 @@ def write_summary(records: Sequence[dict[str, Any]], out: Path, title: str) -> s
 
 
 def save_config(
-    out: Path, payload: dict[str, Any], rules: Sequence[str] = (), *, command: str | None = None
+    out: Path,
+    payload: dict[str, Any],
+    rules: Sequence[str] = (),
+    *,
+    command: str | None = None,
+    resume: bool = False,
 ) -> None:
     """Write the resolved config; your own update rules are saved with their code's SHA-256.
 
     ``command`` replaces the recorded ``dressing-sim ...`` command line, for scripts that run
-    trials themselves."""
+    trials themselves. With ``resume``, a run whose saved config shaped its trials otherwise
+    is refused before anything is written (see :func:`resume_conflicts`).
+
+    Raises:
+        ConfigError: ``resume`` and the saved config differs; the message lists the fields.
+    """
     from dressing_sim.optim.rules import rule_source
 
     own = [src for r in rules if (src := rule_source(r)) is not None]
+    new = {**payload, **({"own_rules": own} if own else {})}
+    path = out / "config.json"
+    if resume and path.exists():
+        try:
+            old = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as err:
+            raise ConfigError("resume", f"cannot read {path}: {err}") from None
+        if conflicts := resume_conflicts(old, json_plain(new)):
+            raise ConfigError(
+                "resume",
+                f"{path} was written with other settings ({', '.join(conflicts)}); "
+                "resume with the same settings or use another --out",
+            )
     made = provenance()
     if command is not None:
         made["command"] = command
-    write_json_atomic(
-        out / "config.json", {**payload, **({"own_rules": own} if own else {}), **made}
-    )
+    write_json_atomic(path, {**new, **made})
+
+
+def resume_conflicts(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
+    """The settings in which two saved configs would give different trials, by name.
+
+    Users, rules and the number of trials may grow on a resume (its trials are added); the
+    trial settings, each rule's learning rate, a dress run's user profile and your own rules'
+    code must stay the same.
+    """
+
+    def settings(config: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+        trial = dict(config.get("trial") or {})
+        rate = trial.pop("learning_rate", None)
+        rules = config.get("optimisers") or [trial.get("optimiser")]
+        trial.pop("optimiser", None)
+        # Configs from before "learning_rates" ran every rule at the trial's rate.
+        rates = config.get("learning_rates") or {r: rate for r in rules}
+        return _flat(trial), rates
+
+    (old_trial, old_rates), (new_trial, new_rates) = settings(old), settings(new)
+    out = [
+        f"trial.{k}"
+        for k in sorted(old_trial.keys() | new_trial.keys())
+        if old_trial.get(k) != new_trial.get(k)
+    ]
+    out += [
+        f"learning rate of {r}"
+        for r in sorted(old_rates.keys() & new_rates.keys())
+        if old_rates[r] != new_rates[r]
+    ]
+    if old.get("user") != new.get("user"):
+        out.append("user")
+    old_code = {src["spec"]: src.get("sha256") for src in old.get("own_rules", [])}
+    out += [
+        f"code of {src['spec']}"
+        for src in new.get("own_rules", [])
+        if src["spec"] in old_code and old_code[src["spec"]] != src.get("sha256")
+    ]
+    return out
+
+
+def _flat(tree: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested dicts as one dict of dotted keys."""
+    out: dict[str, Any] = {}
+    for key, value in tree.items():
+        if isinstance(value, dict):
+            out.update(_flat(value, f"{prefix}{key}."))
+        else:
+            out[prefix + key] = value
+    return out
 
 
 def progress_bar(total: int, desc: str) -> Any:
