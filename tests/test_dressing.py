@@ -399,6 +399,7 @@ def test_resume_conflicts_name_what_would_change_the_trials() -> None:
     assert resume_conflicts({**old, "user": {"name": "a"}}, {**old, "user": {"name": "b"}}) == [
         "user"
     ]
+    assert resume_conflicts({"users": ["user1"]}, old) == ["trial"]
     own = {"spec": "mine.py:Rule", "class": "Rule", "file": "mine.py"}
     assert resume_conflicts(
         {**old, "own_rules": [{**own, "sha256": "1"}]},

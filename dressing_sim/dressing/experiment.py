@@ -330,7 +330,7 @@ def resume_conflicts(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
     """
 
     def settings(config: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
-        trial = dict(config.get("trial") or {})
+        trial = dict(config["trial"])
         rate = trial.pop("learning_rate", None)
         rules = config.get("optimisers") or [trial.get("optimiser")]
         trial.pop("optimiser", None)
@@ -338,6 +338,8 @@ def resume_conflicts(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
         rates = config.get("learning_rates") or {r: rate for r in rules}
         return _flat(trial), rates
 
+    if "trial" not in old or "trial" not in new:
+        return ["trial"]  # e.g. a folder written by another command
     (old_trial, old_rates), (new_trial, new_rates) = settings(old), settings(new)
     out = [
         f"trial.{k}"
