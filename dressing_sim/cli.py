@@ -740,6 +740,8 @@ class RegressAdd:
     """truth (landmarks; fast, no resistance unless W0 is offset) or vision (the forest's W0)."""
     w0_offset: float = 0.0
     """Move W0's elbow and shoulder this far below the arm (m), so the curve meets resistance."""
+    direction: str = "change"
+    """Force vector of a resistance: change (the paper's) or signed (see dress --direction)."""
     baselines: Path = Path("experiments/baselines")
     """Folder to add the file to."""
     jobs: int = 0
@@ -756,6 +758,7 @@ class RegressAdd:
             seed=self.seed,
             perception=self.perception,
             w0_offset=self.w0_offset,
+            direction=self.direction,
         )
         return main_add(baseline, self.baselines, self.jobs, self.allow_boundary)
 

@@ -28,6 +28,7 @@ from dressing_sim.errors import BaselineOnBoundary, ConfigError, DatasetError
 from dressing_sim.io import ensure_dir, save_figure, write_json_atomic
 from dressing_sim.optim.rules import resolve_rule
 from dressing_sim.provenance import machine, versions
+from dressing_sim.sensing.force import ForceConfig
 from dressing_sim.users import builtin_user
 
 FORMAT = "dressing_sim.baseline/1"
@@ -71,12 +72,17 @@ class Baseline:
     w0_offset: float = 0.0
     """W0's elbow and shoulder moved this far below the arm (m; ``TrialConfig.w0_offset``):
     a controlled perception error, so the curve has resistances in it."""
+    direction: str = "change"
+    """Force vector of a resistance (``ForceConfig.direction``): "change" (the paper's) or
+    "signed"."""
 
     @property
     def name(self) -> str:
         suffix = "" if self.perception == "truth" else f"-{self.perception}"
         if self.w0_offset:
             suffix += f"-low{round(100 * self.w0_offset)}cm"
+        if self.direction != "change":
+            suffix += f"-{self.direction}"
         if self.seed:
             suffix += f"-seed{self.seed}"
         # Your own rule ("rules.py:MyRule") is named by its ``name`` attribute.
@@ -93,6 +99,8 @@ class Baseline:
                 seed=int(doc["seed"]),
                 perception=str(config["perception"]),
                 w0_offset=float(config["w0_offset"]),
+                # Files from before the field ran the paper's vector.
+                direction=str(config.get("force", {}).get("direction", "change")),
             )
         except (KeyError, TypeError, ValueError) as err:
             raise _bad(path, f"cannot read the baseline's definition ({err!r})") from None
@@ -109,6 +117,9 @@ BASELINES: tuple[Baseline, ...] = (
     Baseline(user="user1", optimiser="adam", w0_offset=0.10),
     # Meets one resistance, then aborts: the steady curve with a resistance in it.
     Baseline(user="user6", optimiser="adam", w0_offset=0.08, seed=1),
+    # A falling force in iteration 2, turned by --direction signed: converges in 3 where the
+    # paper's vector runs to t_max (experiments/baselines/README.md).
+    Baseline(user="user6", optimiser="adam", w0_offset=0.10, direction="signed"),
 )
 BASELINE_NAMES: tuple[str, ...] = tuple(b.name for b in BASELINES)
 
@@ -122,6 +133,7 @@ def baseline_config(b: Baseline) -> TrialConfig:
         t_max=T_MAX,
         seed=b.seed,
         w0_offset=b.w0_offset,
+        force=ForceConfig(direction=b.direction),
     )
 
 
@@ -410,9 +422,9 @@ def add(
     jobs: int = 0,
     allow_boundary: bool = False,
 ) -> Path:
-    """Add a baseline of your own (any built-in user, rule, seed, perception, W0 offset) to the
-    folder: its golden run and bands, as ``update`` makes them. Its definition is read back
-    from the file, so ``check`` and ``update`` include it from then on.
+    """Add a baseline of your own (any built-in user, rule, seed, perception, W0 offset, force
+    direction) to the folder: its golden run and bands, as ``update`` makes them. Its
+    definition is read back from the file, so ``check`` and ``update`` include it from then on.
 
     Raises:
         ConfigError: a field is invalid, or a baseline of that name is already there.
@@ -420,7 +432,7 @@ def add(
             ``allow_boundary``.
     """
     builtin_user(baseline.user)  # InvalidName lists the users
-    baseline_config(baseline)  # ConfigError names a bad optimiser, perception or W0 offset
+    baseline_config(baseline)  # ConfigError names a bad optimiser, perception, offset, direction
     path = Path(out_dir) / f"{baseline.name}.json"
     where = "a built-in baseline" if baseline.name in BASELINE_NAMES else None
     if where is None and path.exists():

@@ -288,6 +288,21 @@ def test_check_fails_with_a_force_threshold_above_the_resistance(tmp_path: Path)
     assert not any(r.quantity.startswith("config.") for r in report.failures)
 
 
+@pytest.mark.slow
+def test_the_signed_baseline_fails_with_the_papers_vector(tmp_path: Path) -> None:
+    """user6-adam-low10cm-signed guards --direction signed: with the paper's vector the same
+    trial runs to t_max instead of converging (experiments/baselines/README.md)."""
+
+    def paper(config: TrialConfig) -> TrialConfig:
+        return replace(config, force=replace(config.force, direction="change"))
+
+    name = "user6-adam-low10cm-signed"
+    report = regress.check(out=tmp_path, names=[name], jobs=1, config_override=paper)
+    assert not report.ok, report.text
+    failed = {r.quantity for r in report.failures}
+    assert {"termination", "iterations"} <= failed, report.text
+
+
 def test_machine_does_not_depend_on_what_is_loaded() -> None:
     """The same process, before and after scikit-learn (which loads an OpenMP runtime)."""
     code = (

@@ -167,3 +167,21 @@ def test_update_writes_the_others_and_keeps_a_boundary_file_as_it_was(
     assert err.value.names == (OWN.name,)
     assert own.read_bytes() == before
     assert regress.load_baseline(mine)["arms"]["right"]["golden"]["energies"] == [7.5, 0.0]
+
+
+def test_a_signed_baseline_is_named_and_read_back_by_its_direction(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    signed = regress.Baseline(user="user2", optimiser="adam", w0_offset=0.1, direction="signed")
+    assert signed.name == "user2-adam-low10cm-signed"
+    assert regress.baseline_config(signed).force.direction == "signed"
+    monkeypatch.setattr(regress, "run_trial", _fake_trial())
+    path = regress.add(signed, tmp_path, jobs=1)
+    doc = regress.load_baseline(path)
+    assert regress.Baseline.from_doc(doc, path) == signed
+    # A file from before the field ran the paper's vector.
+    del doc["config"]["force"]["direction"]
+    assert regress.Baseline.from_doc(doc, path).direction == "change"
+    with pytest.raises(InvalidName) as err:
+        regress.add(regress.Baseline(user="user2", optimiser="adam", direction="up"), tmp_path)
+    assert err.value.field == "direction" and "signed" in str(err.value)
