@@ -81,6 +81,18 @@ def json_plain(payload: Any) -> Any:
     return json.loads(json.dumps(payload, default=_plain))
 
 
+def json_diff(was: Any, now: Any, prefix: str = "") -> dict[str, tuple[Any, Any]]:
+    """Where two JSON trees differ, by dotted key: ``{key: (was, now)}``. ``was`` is as read
+    from a file; ``now`` is compared as it would be written (:func:`json_plain`)."""
+    if isinstance(was, dict) and isinstance(now, dict):
+        out: dict[str, tuple[Any, Any]] = {}
+        for key in sorted(set(was) | set(now)):
+            out |= json_diff(was.get(key), now.get(key), f"{prefix}{key}.")
+        return out
+    now = json_plain(now)
+    return {} if was == now else {prefix.rstrip("."): (was, now)}
+
+
 def append_jsonl(path: Path, record: Any) -> None:
     """Append one JSON line and flush it to disk, so an interrupted run keeps it."""
     with open(path, "a") as fh:

@@ -25,7 +25,7 @@ from typing import Any
 
 from dressing_sim.dressing.trial import TrialConfig, run_trial
 from dressing_sim.errors import BaselineOnBoundary, ConfigError, DatasetError
-from dressing_sim.io import ensure_dir, save_figure, write_json_atomic
+from dressing_sim.io import ensure_dir, json_diff, save_figure, write_json_atomic
 from dressing_sim.optim.rules import resolve_rule
 from dressing_sim.provenance import machine, versions
 from dressing_sim.sensing.force import ForceConfig
@@ -543,16 +543,6 @@ def _num(v: float) -> str:
     return f"{v:.6g}"
 
 
-def _config_diff(was: Any, now: Any, prefix: str = "") -> dict[str, tuple[Any, Any]]:
-    if isinstance(was, dict) and isinstance(now, dict):
-        out: dict[str, tuple[Any, Any]] = {}
-        for key in sorted(set(was) | set(now)):
-            out |= _config_diff(was.get(key), now.get(key), f"{prefix}{key}.")
-        return out
-    now = json.loads(json.dumps(now))  # as stored: tuples become lists
-    return {} if was == now else {prefix.rstrip("."): (was, now)}
-
-
 def compare(
     doc: dict[str, Any], fresh: dict[str, Any], *, config: TrialConfig | None = None
 ) -> list[Row]:
@@ -571,7 +561,7 @@ def compare(
         )  # fmt: skip
 
     if config is not None:
-        for key, (was, now) in _config_diff(doc["config"], config.to_dict()).items():
+        for key, (was, now) in json_diff(doc["config"], config.to_dict()).items():
             row("-", f"config.{key}", repr(was), repr(now), "changed", "equal", False)
     fresh_arms = {a["side"]: a for a in fresh["arms"]}
     for side, arm in doc["arms"].items():

@@ -28,7 +28,7 @@ from dressing_sim.errors import ConfigError, DatasetError
 from dressing_sim.io import (
     append_jsonl,
     ensure_dir,
-    json_plain,
+    json_diff,
     save_figure,
     write_json_atomic,
     write_text_atomic,
@@ -309,7 +309,7 @@ def save_config(
             old = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, ValueError) as err:
             raise ConfigError("resume", f"cannot read {path}: {err}") from None
-        if conflicts := resume_conflicts(old, json_plain(new)):
+        if conflicts := resume_conflicts(old, new):
             raise ConfigError(
                 "resume",
                 f"{path} was written with other settings ({', '.join(conflicts)}); "
@@ -336,22 +336,18 @@ def resume_conflicts(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
         trial.pop("optimiser", None)
         # Configs from before "learning_rates" ran every rule at the trial's rate.
         rates = config.get("learning_rates") or {r: rate for r in rules}
-        return _flat(trial), rates
+        return trial, rates
 
     if "trial" not in old or "trial" not in new:
         return ["trial"]  # e.g. a folder written by another command
     (old_trial, old_rates), (new_trial, new_rates) = settings(old), settings(new)
-    out = [
-        f"trial.{k}"
-        for k in sorted(old_trial.keys() | new_trial.keys())
-        if old_trial.get(k) != new_trial.get(k)
-    ]
+    out = [f"trial.{key}" for key in json_diff(old_trial, new_trial)]
     out += [
         f"learning rate of {r}"
         for r in sorted(old_rates.keys() & new_rates.keys())
         if old_rates[r] != new_rates[r]
     ]
-    if old.get("user") != new.get("user"):
+    if json_diff(old.get("user"), new.get("user")):
         out.append("user")
     old_code = {src["spec"]: src.get("sha256") for src in old.get("own_rules", [])}
     out += [
@@ -359,17 +355,6 @@ def resume_conflicts(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
         for src in new.get("own_rules", [])
         if src["spec"] in old_code and old_code[src["spec"]] != src.get("sha256")
     ]
-    return out
-
-
-def _flat(tree: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested dicts as one dict of dotted keys."""
-    out: dict[str, Any] = {}
-    for key, value in tree.items():
-        if isinstance(value, dict):
-            out.update(_flat(value, f"{prefix}{key}."))
-        else:
-            out[prefix + key] = value
     return out
 
 
