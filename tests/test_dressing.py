@@ -427,3 +427,8 @@ def test_resume_with_other_settings_is_refused_and_keeps_the_run(
     assert not (tmp_path / "r.rrd").exists()
     # Without --resume the run starts afresh, so any settings go.
     assert main(["dress", "--user", "user2", "--out", str(out)]) == 0
+    for broken in ("{not json", '{"trial": [1, 2]}'):
+        (out / "config.json").write_text(broken)
+        assert main([*again, "--jacket", "coarse"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "resume: cannot read" in err[0] and "Traceback" not in err[0]

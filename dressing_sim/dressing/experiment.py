@@ -306,10 +306,10 @@ def save_config(
     path = out / "config.json"
     if resume and path.exists():
         try:
-            old = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as err:
-            raise ConfigError("resume", f"cannot read {path}: {err}") from None
-        if conflicts := resume_conflicts(old, new):
+            conflicts = resume_conflicts(json.loads(path.read_text(encoding="utf-8")), new)
+        except (OSError, ValueError, KeyError, TypeError, AttributeError) as err:
+            raise ConfigError("resume", f"cannot read {path}: {err!r}") from None
+        if conflicts:
             raise ConfigError(
                 "resume",
                 f"{path} was written with other settings ({', '.join(conflicts)}); "
