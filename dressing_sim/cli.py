@@ -545,6 +545,7 @@ class Dress:
 
 def _rule_rates(items: Sequence[str], names: Sequence[str]) -> dict[str, float]:
     """``RULE=RATE`` items as a mapping; each rule must be one the experiment runs, once."""
+    from dressing_sim.dressing.trial import LEARNING_RATES
     from dressing_sim.errors import InvalidName
 
     rates: dict[str, float] = {}
@@ -561,8 +562,8 @@ def _rule_rates(items: Sequence[str], names: Sequence[str]) -> dict[str, float]:
             rate = float(value)
         except ValueError:
             pass
-        # The range of TrialConfig.learning_rate, under this flag's name.
-        rates[name] = real(f"rule_rates: {name}", rate, 1e-4, 0.2)
+        # TrialConfig.learning_rate's range, under this flag's name.
+        rates[name] = real(f"rule_rates: {name}", rate, *LEARNING_RATES)
     return rates
 
 

@@ -43,6 +43,8 @@ from dressing_sim.users import UserProfile
 from dressing_sim.users.truth import ArmKinematics, ground_truth_path
 
 PERCEPTION_MODES = ("vision", "truth")
+LEARNING_RATES = (1e-4, 0.2)
+"""Range of ``TrialConfig.learning_rate``: m, or m per N for sgd and momentum."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -95,7 +97,7 @@ class TrialConfig:
             raise InvalidName("jacket", self.jacket, JACKET_RESOLUTIONS)
         if self.perception not in PERCEPTION_MODES:
             raise InvalidName("perception", self.perception, PERCEPTION_MODES)
-        real("learning_rate", self.learning_rate, 1e-4, 0.2, "m")
+        real("learning_rate", self.learning_rate, *LEARNING_RATES, "m")
         real("tau_energy", self.tau_energy, 0.0, 1e6, "N")
         real("sensor_noise", self.sensor_noise, 0.0, 5.0, "N")
         real("approach", self.approach, 0.02, 0.3, "m")
