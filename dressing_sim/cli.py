@@ -515,19 +515,18 @@ class Dress:
     trial: tyro.conf.OmitArgPrefixes[TrialArgs] = field(default_factory=TrialArgs)
 
     def run(self) -> int:
-        from dressing_sim.dressing.experiment import save_config
+        from dressing_sim.dressing.experiment import check_resume, save_config
         from dressing_sim.io import ensure_dir
 
         profile = _profile(self.user, self.user_file, self.random_user)
         config = self.trial.config()
         target = _rerun_target(self.rerun)
         out = ensure_dir(self.out)
-        save_config(
-            out,
-            {"user": profile.to_dict(), "trial": config.to_dict(), "trials": self.trials},
-            rules=[config.optimiser],
-            resume=self.resume,
-        )
+        payload = {"user": profile.to_dict(), "trial": config.to_dict(), "trials": self.trials}
+        rules = [config.optimiser]
+        if self.resume:  # refused before config.json is rewritten
+            check_resume(out, [profile], [config], self.trials, payload=payload, rules=rules)
+        save_config(out, payload, rules=rules)
         sink = _rerun_sink(target, f"dress {profile.name}")
         records = _run_and_summarise(
             [profile],
@@ -607,7 +606,7 @@ class Experiment:
         ]
 
     def run(self) -> int:
-        from dressing_sim.dressing.experiment import save_config
+        from dressing_sim.dressing.experiment import check_resume, save_config
         from dressing_sim.io import ensure_dir
 
         profiles = [_profile(u, None) for u in self.users]
@@ -615,18 +614,16 @@ class Experiment:
         names = [c.optimiser for c in configs]
         target = _rerun_target(self.rerun)
         out = ensure_dir(self.out)
-        save_config(
-            out,
-            {
-                "users": list(self.users),
-                "optimisers": list(names),
-                "trial": configs[0].to_dict(),
-                "learning_rates": {n: c.learning_rate for n, c in zip(names, configs, strict=True)},
-                "trials": self.trials,
-            },
-            rules=names,
-            resume=self.resume,
-        )
+        payload = {
+            "users": list(self.users),
+            "optimisers": list(names),
+            "trial": configs[0].to_dict(),
+            "learning_rates": {n: c.learning_rate for n, c in zip(names, configs, strict=True)},
+            "trials": self.trials,
+        }
+        if self.resume:  # refused before config.json is rewritten
+            check_resume(out, profiles, configs, self.trials, payload=payload, rules=names)
+        save_config(out, payload, rules=names)
         sink = _rerun_sink(target, "experiment")
         title = "Physics Table I: update rules" if len(names) > 1 else "Table II"
         _run_and_summarise(profiles, configs, self.trials, out, self.jobs, self.resume, sink, title)

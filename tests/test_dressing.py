@@ -432,3 +432,62 @@ def test_resume_with_other_settings_is_refused_and_keeps_the_run(
         assert main([*again, "--jacket", "coarse"]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "resume: cannot read" in err[0] and "Traceback" not in err[0]
+
+
+def test_settings_digest_changes_with_everything_a_trial_depends_on() -> None:
+    from dressing_sim.dressing.trial import settings_digest
+    from dressing_sim.sensing.force import ForceConfig
+
+    user = builtin_user("user1")
+    base = settings_digest(user, FAST)
+    assert len(base) == 64 and base == settings_digest(builtin_user("user1"), replace(FAST))
+    others = [
+        settings_digest(user, replace(FAST, seed=1)),
+        settings_digest(user, replace(FAST, jacket="default")),
+        settings_digest(user, replace(FAST, force=ForceConfig(direction="signed"))),
+        settings_digest(user, replace(FAST, optimiser="sgd")),
+        settings_digest(builtin_user("user2"), FAST),
+    ]
+    assert len({base, *others}) == 1 + len(others)
+
+
+def test_run_trials_resume_refuses_trials_made_with_other_settings(
+    tmp_path: Path, records: list[dict[str, Any]]
+) -> None:
+    path = tmp_path / "trials.jsonl"
+    text = json.dumps(records[0]) + "\n"
+    assert records[0]["settings"]  # run_trial stamps its record
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"resume: 1 finished trial.*user1, adam, trial 0"):
+        run_trials([builtin_user("user1")], [replace(FAST, t_max=3)], 1, tmp_path, resume=True)
+    assert path.read_text(encoding="utf-8") == text  # nothing rerun, nothing lost
+    # Another user's record is not this run's to check; it is kept as it is.
+    other = {**records[0], "user": "user9", "settings": "0" * 64}
+    # A record from before records carried a digest is kept unchecked.
+    old = {k: v for k, v in records[0].items() if k != "settings"}
+    path.write_text(json.dumps(other) + "\n" + json.dumps(old) + "\n", encoding="utf-8")
+    out = run_trials([builtin_user("user1")], [FAST], 1, tmp_path, resume=True)
+    assert [r["user"] for r in out] == ["user1", "user9"]
+    assert len(path.read_text().strip().split("\n")) == 2
+
+
+def test_cli_resume_refuses_records_from_other_settings_and_keeps_config(
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    records: list[dict[str, Any]],
+) -> None:
+    import dressing_sim.cli as cli
+
+    monkeypatch.setattr(cli, "_run_and_summarise", lambda *_a: [])
+    monkeypatch.setattr(cli, "_arm_notes", lambda _r: "")
+    out = tmp_path / "o"
+    args = ["dress", "--user", "user1", "--jacket", "coarse", "--perception", "truth"]
+    assert main([*args, "--t-max", "3", "--out", str(out)]) == 0
+    saved = (out / "config.json").read_text()
+    # config.json says t_max 3, but the record in trials.jsonl was run with t_max 2.
+    (out / "trials.jsonl").write_text(json.dumps(records[0]) + "\n", encoding="utf-8")
+    assert main([*args, "--t-max", "3", "--resume", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "resume: 1 finished trial" in err[0]
+    assert (out / "config.json").read_text() == saved

@@ -2,8 +2,9 @@
 
 ``trials.jsonl`` gets one line per finished trial, appended and flushed to disk as soon as the
 trial ends, so an interrupted run keeps every finished trial; ``resume`` skips the (user,
-optimiser, trial) keys already in the file. Each trial depends only on its profile, config and
-seed (``seed + trial``), so records are the same whether trials run serially or in parallel.
+optimiser, trial) keys already in the file, once their ``settings`` digests show them to be
+the trials this run would make. Each trial depends only on its profile, config and seed
+(``seed + trial``), so records are the same whether trials run serially or in parallel.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import numpy as np
 
 from dressing_sim._checks import integer
 from dressing_sim.dressing.figures import natural_key, plot_path_iterations
-from dressing_sim.dressing.trial import TrialConfig, run_trial
+from dressing_sim.dressing.trial import TrialConfig, run_trial, settings_digest
 from dressing_sim.errors import ConfigError, DatasetError
 from dressing_sim.io import (
     append_jsonl,
@@ -76,6 +77,60 @@ def read_trials(path: Path) -> list[dict[str, Any]]:
     return records
 
 
+def _planned(
+    profiles: Sequence[UserProfile], configs: Sequence[TrialConfig], trials: int
+) -> dict[tuple[str, str, int], tuple[UserProfile, TrialConfig]]:
+    """Each trial a run would hold, by key, with the config it runs (seed ``seed + trial``)."""
+    return {
+        (p.name, c.optimiser, t): (p, replace(c, seed=c.seed + t))
+        for p in profiles
+        for c in configs
+        for t in range(trials)
+    }
+
+
+def check_resume(
+    out: Path,
+    profiles: Sequence[UserProfile],
+    configs: Sequence[TrialConfig],
+    trials: int,
+    *,
+    payload: dict[str, Any] | None = None,
+    rules: Sequence[str] = (),
+) -> list[dict[str, Any]]:
+    """The records in ``out/trials.jsonl``, once a resume is found to run the same trials.
+
+    With ``payload`` (the config :func:`save_config` would write, and its ``rules``), the
+    saved ``config.json`` is compared first, so the refusal can name the fields. Then each
+    finished trial the run would keep must have the ``settings`` digest these settings give
+    (records from before records carried one are kept unchecked); records of other users or
+    rules are kept as they are.
+
+    Raises:
+        ConfigError: the saved config or a finished trial was made with other settings.
+        DatasetError: the file holds a line that is not JSON.
+    """
+    if payload is not None:
+        _refuse_config_conflicts(out / "config.json", _with_own_rules(payload, rules))
+    done = read_trials(out / TRIALS_FILE)
+    planned = _planned(profiles, configs, trials)
+    stale = []
+    for record in done:
+        key = trial_key(record)
+        if key in planned and "settings" in record:
+            if record["settings"] != settings_digest(*planned[key]):
+                stale.append(key)
+    if stale:
+        user, rule, t = stale[0]
+        raise ConfigError(
+            "resume",
+            f"{len(stale)} finished trial(s) in {out / TRIALS_FILE} were run with other "
+            f"settings than these (the first: {user}, {rule}, trial {t}); resume with the "
+            "same settings or use another --out",
+        )
+    return done
+
+
 def _run_one(args: tuple[dict[str, Any], TrialConfig, int]) -> dict[str, Any]:
     # Profiles travel as their dict form: they hold read-only mappings that do not pickle,
     # and from_dict(to_dict(p)) == p exactly.
@@ -102,16 +157,15 @@ def run_trials(
         raise ConfigError("rerun", "recording needs --jobs 1 (one process writes the recording)")
     out = ensure_dir(out)
     path = out / TRIALS_FILE
-    done = read_trials(path) if resume else []
+    done = check_resume(out, profiles, configs, trials) if resume else []
     if not resume and path.exists():
         path.unlink()
     keys = {trial_key(r) for r in done}
-    todo = []
-    for profile in profiles:
-        for config in configs:
-            for t in range(trials):
-                if (profile.name, config.optimiser, t) not in keys:
-                    todo.append((profile, replace(config, seed=config.seed + t), t))
+    todo = [
+        (profile, config, t)
+        for (_, _, t), (profile, config) in _planned(profiles, configs, trials).items()
+        if (profile.name, config.optimiser, t) not in keys
+    ]
     records = list(done)
 
     def finished(record: dict[str, Any]) -> None:
@@ -288,37 +342,38 @@ def save_config(
     rules: Sequence[str] = (),
     *,
     command: str | None = None,
-    resume: bool = False,
 ) -> None:
     """Write the resolved config; your own update rules are saved with their code's SHA-256.
 
     ``command`` replaces the recorded ``dressing-sim ...`` command line, for scripts that run
-    trials themselves. With ``resume``, a run whose saved config shaped its trials otherwise
-    is refused before anything is written (see :func:`resume_conflicts`).
-
-    Raises:
-        ConfigError: ``resume`` and the saved config differs; the message lists the fields.
+    trials themselves. A resume calls :func:`check_resume` with the same ``payload`` first.
     """
-    from dressing_sim.optim.rules import rule_source
-
-    own = [src for r in rules if (src := rule_source(r)) is not None]
-    new = {**payload, **({"own_rules": own} if own else {})}
-    path = out / "config.json"
-    if resume and path.exists():
-        try:
-            conflicts = resume_conflicts(json.loads(path.read_text(encoding="utf-8")), new)
-        except (OSError, ValueError, KeyError, TypeError, AttributeError) as err:
-            raise ConfigError("resume", f"cannot read {path}: {err!r}") from None
-        if conflicts:
-            raise ConfigError(
-                "resume",
-                f"{path} was written with other settings ({', '.join(conflicts)}); "
-                "resume with the same settings or use another --out",
-            )
     made = provenance()
     if command is not None:
         made["command"] = command
-    write_json_atomic(path, {**new, **made})
+    write_json_atomic(out / "config.json", {**_with_own_rules(payload, rules), **made})
+
+
+def _with_own_rules(payload: dict[str, Any], rules: Sequence[str]) -> dict[str, Any]:
+    from dressing_sim.optim.rules import rule_source
+
+    own = [src for r in rules if (src := rule_source(r)) is not None]
+    return {**payload, **({"own_rules": own} if own else {})}
+
+
+def _refuse_config_conflicts(path: Path, new: dict[str, Any]) -> None:
+    if not path.exists():
+        return
+    try:
+        conflicts = resume_conflicts(json.loads(path.read_text(encoding="utf-8")), new)
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as err:
+        raise ConfigError("resume", f"cannot read {path}: {err!r}") from None
+    if conflicts:
+        raise ConfigError(
+            "resume",
+            f"{path} was written with other settings ({', '.join(conflicts)}); "
+            "resume with the same settings or use another --out",
+        )
 
 
 def resume_conflicts(old: dict[str, Any], new: dict[str, Any]) -> list[str]:

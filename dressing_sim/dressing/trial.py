@@ -17,6 +17,8 @@ the profile for this evaluation only; nothing in the loop sees it.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import time
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -30,8 +32,9 @@ from dressing_sim.dressing.person import PersonFollower
 from dressing_sim.dressing.probe import PhysicsProbe, Snapshot
 from dressing_sim.dressing.rig import DressingRig, RigConfig
 from dressing_sim.errors import ConfigError, InvalidName, ProbeAborted
+from dressing_sim.io import json_plain
 from dressing_sim.optim.algorithm import OptimisationResult, OptimiserConfig, optimise_path
-from dressing_sim.optim.rules import make_rule, resolve_rule
+from dressing_sim.optim.rules import make_rule, resolve_rule, rule_source
 from dressing_sim.record.sink import NullSink, Sink
 from dressing_sim.scene.compose import JACKET_RESOLUTIONS, DressingScene, SceneOptions, build_scene
 from dressing_sim.scene.jacket import vertex_positions
@@ -338,6 +341,7 @@ def run_trial(
         "trial": trial,
         "seed": config.seed,
         "optimiser": config.optimiser,
+        "settings": settings_digest(profile, config),
         "arms": [a.to_dict() for a in arms],
         "jacket_on_end": ends,
         "success": success,
@@ -358,6 +362,19 @@ def run_trial(
         "timing": rig.timing.to_dict(),
     }
     return record
+
+
+def settings_digest(profile: UserProfile, config: TrialConfig) -> str:
+    """SHA-256 of everything a trial depends on: the profile, the config (its seed included)
+    and the code of your own update rule. Records keep it, so a resume can tell whether a
+    finished trial is one these settings would run."""
+    payload = {
+        "user": profile.to_dict(),
+        "trial": config.to_dict(),
+        "rule": rule_source(config.optimiser),
+    }
+    text = json.dumps(json_plain(payload), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def below_arm(elbow: np.ndarray, shoulder: np.ndarray) -> np.ndarray:
@@ -386,6 +403,7 @@ def _failed(
         "trial": trial,
         "seed": config.seed,
         "optimiser": config.optimiser,
+        "settings": settings_digest(profile, config),
         "arms": [],
         "jacket_on_end": {},
         "success": False,
