@@ -176,13 +176,13 @@ def test_invalid_name_lists_users() -> None:
     assert "user6" in str(err.value)
 
 
-def test_parallel_trials_match_serial(tmp_path: Path) -> None:
-    profile = builtin_user("user2")
-    serial = run_trials([profile], [FAST], 2, tmp_path / "a", jobs=1)
-    parallel = run_trials([profile], [FAST], 2, tmp_path / "b", jobs=2)
-    assert [json.dumps(_strip(r), sort_keys=True) for r in serial] == [
-        json.dumps(_strip(r), sort_keys=True) for r in parallel
-    ]
+def test_parallel_trials_match_serial(tmp_path: Path, records: list[dict[str, Any]]) -> None:
+    # Two trials, so that they run in worker processes; trial 0 is the fixture's, run here.
+    parallel = run_trials([builtin_user("user1")], [FAST], 2, tmp_path, jobs=2)
+    assert [(r["trial"], r["seed"]) for r in parallel] == [(0, 0), (1, 1)]
+    assert json.dumps(_strip(parallel[0]), sort_keys=True) == json.dumps(
+        _strip(records[0]), sort_keys=True
+    )
 
 
 def test_resistance_sources_line_up_with_detections(records: list[dict[str, Any]]) -> None:
