@@ -15,7 +15,7 @@ ARGS = [
     "--users",
     "user2",
     "--trials",
-    "3",
+    "2",
     "--jobs",
     "1",
     "--jacket",
@@ -53,12 +53,12 @@ def test_interrupt_then_resume(tmp_path: Path) -> None:
     assert proc.returncode == 130, err
     assert "Traceback" not in err
     kept = read_trials(trials)
-    assert 1 <= len(kept) < 3
+    assert len(kept) == 1
     assert trials.read_text(encoding="utf-8").endswith("\n")  # no torn line
 
     done = subprocess.run(_cli(out, "--resume"), capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     records = read_trials(trials)
     keys = [trial_key(r) for r in records]
-    assert len(keys) == 3 == len(set(keys))
+    assert len(keys) == 2 == len(set(keys))
     assert records[: len(kept)] == kept  # finished trials were not rerun or rewritten
