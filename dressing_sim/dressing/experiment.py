@@ -149,7 +149,14 @@ def run_trials(
     sink: Sink | None = None,
     on_record: Callable[[dict[str, Any]], None] | None = None,
 ) -> list[dict[str, Any]]:
-    """Run ``trials`` trials per (profile, config) and append each record to trials.jsonl."""
+    """Run ``trials`` trials per (profile, config) and append each record to trials.jsonl.
+
+    With ``resume`` the finished trials in the file are kept and only the others run.
+
+    Raises:
+        ConfigError: ``resume`` and a finished trial was run with other settings
+            (:func:`check_resume`); a bad ``trials`` or ``jobs``; a recording with ``jobs`` > 1.
+    """
     integer("trials", trials, 1)
     integer("jobs", jobs, 0, note="(0: one per core)")
     jobs = jobs or (os.cpu_count() or 1)
