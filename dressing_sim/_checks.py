@@ -74,3 +74,10 @@ def integer(
         extra = f" {note}" if note else ""
         raise ConfigError(field, f"must be an integer{bounds}{extra}; got {value!r}")
     return int(value)
+
+
+def boolean(field: str, value: object) -> bool:
+    """``value`` if it is a bool, else ConfigError (``0``, ``1`` and ``"no"`` are not bools)."""
+    if not isinstance(value, bool):
+        raise ConfigError(field, f"must be true or false; got {value!r}")
+    return value

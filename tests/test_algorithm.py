@@ -54,6 +54,14 @@ def test_energy_is_the_sum_of_detected_magnitudes() -> None:
         for t, energy in enumerate(result.energies, start=1):
             magnitudes = [d.magnitude for d in result.detections if d.iteration == t]
             assert energy == pytest.approx(sum(magnitudes), rel=1e-12, abs=0.0)
+        # Each magnitude is the detected point's distance to the optimal path (the oracle's
+        # force), measured here segment by segment, and is above tau_g.
+        a, b = pair.optimal[:-1], pair.optimal[1:]
+        for d in result.detections:
+            u = np.clip(np.einsum("ij,ij->i", d.point - a, b - a) / np.sum((b - a) ** 2, 1), 0, 1)
+            distance = np.linalg.norm(a + u[:, None] * (b - a) - d.point, axis=1).min()
+            assert d.magnitude == pytest.approx(distance, abs=1e-12)
+            assert d.magnitude > OptimiserConfig().tau_g
 
 
 @pytest.mark.parametrize("method", list(RULES))
@@ -123,12 +131,28 @@ def test_termination_t_max() -> None:
 
 
 def test_termination_waypoint_limit_keeps_the_last_complete_path() -> None:
-    pair = generate_pairs(1, 0)[0]
-    config = OptimiserConfig(max_waypoints=10)
-    result = optimise_path(pair.initial, DistanceOracle(pair.optimal), make_rule("rmsprop"), config)
-    assert result.termination == "waypoint_limit"
-    assert len(result.final_path) <= 10
-    assert len(result.paths) == result.iterations + 1
+    # Momentum on pair 1 of seed 0 completes 9 iterations within 80 waypoints, and the tenth
+    # grows past them: the run must keep iteration 9's path and its energies unchanged.
+    pair = generate_pairs(2, 0)[1]
+    rule = make_rule("momentum")
+    limited = optimise_path(
+        pair.initial, DistanceOracle(pair.optimal), rule, OptimiserConfig(max_waypoints=80)
+    )
+    assert limited.termination == "waypoint_limit"
+    assert limited.iterations == 9
+    free = optimise_path(pair.initial, DistanceOracle(pair.optimal), rule, OptimiserConfig(t_max=9))
+    assert free.termination == "t_max" and len(free.paths) == 10
+    assert len(limited.paths) == 10
+    for a, b in zip(limited.paths, free.paths, strict=True):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(limited.final_path, free.paths[-1])
+    assert limited.energies == free.energies
+    # The cut iteration's detections are kept after the complete ones.
+    cut = [d for d in limited.detections if d.iteration == 10]
+    assert cut and len(limited.detections) == len(free.detections) + len(cut)
+    for a, b in zip(limited.detections, free.detections, strict=False):
+        assert (a.iteration, a.segment, a.magnitude) == (b.iteration, b.segment, b.magnitude)
+        np.testing.assert_array_equal(a.updated_point, b.updated_point)
 
 
 def test_the_segment_bound_stops_a_probe_that_always_resists() -> None:

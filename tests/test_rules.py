@@ -100,9 +100,11 @@ def test_mean_state_averages_per_key_and_axis_and_keeps_previous_without_detecti
         ("rmsprop", "decay", -0.5),
         ("adam", "beta2", 1.5),
         ("adagrad", "eps", 0.0),
+        ("rmsprop", "bias_correction", 0),
+        ("rmsprop", "bias_correction", "no"),
     ],
 )
-def test_bad_hyperparameters_name_the_field(name: str, field: str, value: float) -> None:
+def test_bad_hyperparameters_name_the_field(name: str, field: str, value: object) -> None:
     with pytest.raises(ConfigError) as err:
         make_rule(name, **{field: value})
     assert err.value.field == field

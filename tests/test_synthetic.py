@@ -59,17 +59,32 @@ def test_straight_line_plan_spacing_and_exact_goal() -> None:
     assert len(straight_line_plan(goal, goal, 0.05)) == 1
 
 
-def test_oracle_force_is_the_offset_from_the_optimal_path() -> None:
+def test_oracle_stops_at_the_first_point_beyond_the_threshold() -> None:
     optimal = np.array([[0.0, 0.0], [2.0, 0.0]])
     oracle = DistanceOracle(optimal, step=0.05)
     oracle.move_to(np.array([0.0, 0.0]))
-    hit = oracle.move_towards(np.array([1.0, 0.5]), threshold=0.02)
+    # 1.005 long at step 0.05: 21 points, point k at k/21 of the way, y = k * 0.1 / 21.
+    # Points 1-4 are within 0.02 of the line (point 4: 0.0190); point 5 is the first beyond.
+    hit = oracle.move_towards(np.array([1.0, 0.1]), threshold=0.02)
     assert hit is not None and not hit.at_goal
-    # The first planned point with distance > 0.02 (points 0.0559 apart along the line).
-    assert hit.magnitude == pytest.approx(hit.point[1])
-    np.testing.assert_allclose(hit.force, [0.0, hit.point[1]])
-    assert hit.magnitude > 0.02 and hit.point[1] - 0.025 <= 0.02
+    np.testing.assert_allclose(hit.point, [5 / 21, 0.5 / 21], rtol=0, atol=1e-12)
+    assert hit.magnitude == pytest.approx(0.5 / 21, abs=1e-12)
+    np.testing.assert_allclose(hit.force, [0.0, 0.5 / 21], rtol=0, atol=1e-12)
     np.testing.assert_array_equal(oracle.position, hit.point)
+    assert oracle.planned_points == 5
+
+
+def test_oracle_resistance_at_the_goal_itself() -> None:
+    optimal = np.array([[0.0, 0.0], [2.0, 0.0]])
+    oracle = DistanceOracle(optimal, step=0.05)
+    oracle.move_to(np.array([0.0, 0.0]))
+    # 21 points again; only the last (the goal, 0.0205 off) is beyond 0.02 (point 20: 0.0195).
+    goal = np.array([1.0, 0.0205])
+    hit = oracle.move_towards(goal, threshold=0.02)
+    assert hit is not None and hit.at_goal
+    np.testing.assert_array_equal(hit.point, goal)
+    assert hit.magnitude == pytest.approx(0.0205, abs=1e-12)
+    assert oracle.planned_points == 21
 
 
 def test_oracle_without_resistance_arrives_at_the_goal() -> None:
@@ -182,6 +197,44 @@ def test_config_validation() -> None:
     with pytest.raises(ConfigError) as err:
         SyntheticConfig(methods=())
     assert err.value.field == "methods"
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"seed": -1}, "seed"),
+        ({"seed": 1.5}, "seed"),
+        ({"seed": None}, "seed"),
+        ({"seed": True}, "seed"),
+        ({"methods": "adam"}, "methods"),
+        ({"optimiser": {}}, "optimiser"),
+        ({"dataset": 123}, "dataset"),
+        ({"rmsprop_bias_correction": "no"}, "rmsprop_bias_correction"),
+        ({"rmsprop_bias_correction": 0}, "rmsprop_bias_correction"),
+        # Recorded in config.json, so checked even when no chosen rule uses it.
+        ({"decay": 1.5, "methods": ("adam",)}, "decay"),
+        ({"momentum": -1.0, "methods": ("adam",)}, "momentum"),
+    ],
+)
+def test_config_rejects_each_bad_field(kwargs: dict[str, object], field: str) -> None:
+    with pytest.raises(ConfigError) as err:
+        SyntheticConfig(**kwargs)  # type: ignore[arg-type]
+    assert err.value.field == field
+
+
+def test_config_normalises_lists_and_paths() -> None:
+    config = SyntheticConfig(methods=["adam", "sgd"], dataset="pairs.json")  # type: ignore[arg-type]
+    assert config.methods == ("adam", "sgd")
+    assert config.dataset == Path("pairs.json")
+    assert hash(config) == hash(
+        SyntheticConfig(methods=("adam", "sgd"), dataset=Path("pairs.json"))
+    )
+
+
+def test_generator_rejects_a_bad_seed() -> None:
+    with pytest.raises(ConfigError) as err:
+        generate_pairs(2, -1)
+    assert err.value.field == "seed"
 
 
 def test_parallel_and_serial_runs_give_the_same_records() -> None:

@@ -25,13 +25,13 @@ from typing import Any
 
 import numpy as np
 
-from dressing_sim._checks import integer, real
+from dressing_sim._checks import boolean, integer, real
 from dressing_sim.dressing.faults import FaultConfig, FaultInjector
 from dressing_sim.dressing.motion import MotionConfig
 from dressing_sim.dressing.person import PersonFollower
 from dressing_sim.dressing.probe import PhysicsProbe, Snapshot
 from dressing_sim.dressing.rig import DressingRig, RigConfig
-from dressing_sim.errors import ConfigError, InvalidName, ProbeAborted
+from dressing_sim.errors import InvalidName, ProbeAborted
 from dressing_sim.io import json_plain
 from dressing_sim.optim.algorithm import OptimisationResult, OptimiserConfig, optimise_path
 from dressing_sim.optim.rules import make_rule, resolve_rule, rule_source
@@ -106,10 +106,7 @@ class TrialConfig:
         real("approach", self.approach, 0.02, 0.3, "m")
         real("settle", self.settle, 0.0, 10.0, "s")
         real("w0_offset", self.w0_offset, 0.0, 0.2, "m")
-        if not isinstance(self.beyond_jacket_reach, bool):
-            raise ConfigError(
-                "beyond_jacket_reach", f"must be true or false; got {self.beyond_jacket_reach!r}"
-            )
+        boolean("beyond_jacket_reach", self.beyond_jacket_reach)
         integer("t_max", self.t_max, 1, 50)
         integer("seed", self.seed, 0)
 

@@ -216,7 +216,7 @@ def optimise_path(
     on_iteration: IterationCallback | None = None,
 ) -> OptimisationResult:
     """Run Algorithm 1 from ``initial_path`` against ``probe`` with ``rule``."""
-    config = config or OptimiserConfig()
+    config = OptimiserConfig() if config is None else config
     path = validate_path(initial_path, probe.dim)
     start_time = time.perf_counter()
 

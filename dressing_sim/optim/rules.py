@@ -36,7 +36,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from dressing_sim._checks import real
+from dressing_sim._checks import boolean, real
 from dressing_sim.errors import ConfigError, InvalidName
 
 State = dict[str, np.ndarray]
@@ -147,6 +147,7 @@ class RMSProp(UpdateRule):
         super().__post_init__()
         real("decay", self.decay, 0.0, 1.0, hi_open=True)
         real("eps", self.eps, 0.0, lo_open=True)
+        boolean("bias_correction", self.bias_correction)
 
     def step(self, state: State, g: np.ndarray, t: int) -> tuple[np.ndarray, State]:
         v = self.decay * state["v"] + (1.0 - self.decay) * g * g

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from dressing_sim._checks import integer, real
+from dressing_sim._checks import boolean, integer, real
 from dressing_sim.errors import ConfigError
 from dressing_sim.optim.algorithm import OptimisationResult, OptimiserConfig, optimise_path
 from dressing_sim.optim.rules import RULES, UpdateRule, make_rule, resolve_rule, rule_source
@@ -74,17 +74,33 @@ class SyntheticConfig:
     """Worker processes (0: one per core)."""
 
     def __post_init__(self) -> None:
+        # A bare string would be read as a list of one-letter names.
+        if isinstance(self.methods, str) or not isinstance(self.methods, Sequence):
+            raise ConfigError(
+                "methods", f"must be a list of names of: {', '.join(RULES)}; got {self.methods!r}"
+            )
+        object.__setattr__(self, "methods", tuple(self.methods))
         if not self.methods:
             raise ConfigError("methods", f"give at least one of: {', '.join(RULES)}")
         for name in self.methods:
             resolve_rule(name, "methods")
         if len(set(self.methods)) != len(self.methods):
             raise ConfigError("methods", "lists a method more than once")
+        if isinstance(self.dataset, str | os.PathLike):
+            object.__setattr__(self, "dataset", Path(self.dataset))
+        elif self.dataset is not None:
+            raise ConfigError("dataset", f"must be a file path or None; got {self.dataset!r}")
+        if not isinstance(self.optimiser, OptimiserConfig):
+            raise ConfigError("optimiser", f"must be an OptimiserConfig; got {self.optimiser!r}")
+        integer("seed", self.seed, 0)
         integer("pairs", self.pairs, 1)
         integer("jobs", self.jobs, 0, note="(0: one per core)")
         real("step", self.step, 0.0, lo_open=True)
-        for method in self.methods:
-            self.rule(method)  # validates the hyperparameters once, up front
+        boolean("rmsprop_bias_correction", self.rmsprop_bias_correction)
+        # Every built-in rule's hyperparameters are checked, used or not, because config.json
+        # records them all.
+        for method in dict.fromkeys([*RULES, *self.methods]):
+            self.rule(method)
 
     def rule(self, method: str) -> UpdateRule:
         return make_rule(

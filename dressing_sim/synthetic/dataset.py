@@ -89,6 +89,7 @@ def _curve(s: np.ndarray, amplitudes: np.ndarray, length: float) -> np.ndarray:
 def generate_pairs(n: int, seed: int, config: GeneratorConfig | None = None) -> list[PathPair]:
     """``n`` random pairs from ``seed``; the same seed gives the same pairs."""
     integer("pairs", n, 1)
+    integer("seed", seed, 0)
     config = config or GeneratorConfig()
     rng = np.random.default_rng(seed)
     pairs = []

@@ -21,8 +21,8 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from dressing_sim._checks import integer, real
-from dressing_sim.errors import ConfigError, ModelError
+from dressing_sim._checks import boolean, integer, real
+from dressing_sim.errors import ModelError
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -50,8 +50,7 @@ class CameraConfig:
         integer("width", self.width, 8, 2048, "pixels")
         integer("height", self.height, 8, 2048, "pixels")
         real("max_depth", self.max_depth, 0.1, 50.0, "m")
-        if not isinstance(self.flex, bool):
-            raise ConfigError("flex", f"must be a bool, got {self.flex!r}")
+        boolean("flex", self.flex)
 
 
 @dataclass(frozen=True, eq=False)

@@ -38,7 +38,7 @@ import sklearn
 from numpy.typing import NDArray
 from sklearn.ensemble import RandomForestClassifier
 
-from dressing_sim._checks import integer, real
+from dressing_sim._checks import boolean, integer, real
 from dressing_sim.errors import ConfigError, ModelError
 from dressing_sim.scene.compose import DressingScene, SceneOptions, build_scene
 from dressing_sim.scene.human import LANDMARKS, SIDES, HumanBody, arm_pose_to_qpos, set_arm_pose
@@ -100,8 +100,7 @@ class ForestConfig:
         ):
             integer(name, getattr(self, name), lo, hi)
         real("max_offset", self.max_offset, 0.01, 2.0, "m")
-        if not isinstance(self.occluders, bool):
-            raise ConfigError("occluders", f"must be a bool, got {self.occluders!r}")
+        boolean("occluders", self.occluders)
 
     def key(self) -> str:
         """Short stable text of the settings, for cache file names."""
