@@ -94,8 +94,27 @@ def json_diff(was: Any, now: Any, prefix: str = "") -> dict[str, tuple[Any, Any]
 
 
 def append_jsonl(path: Path, record: Any) -> None:
-    """Append one JSON line and flush it to disk, so an interrupted run keeps it."""
-    with open(path, "a") as fh:
-        fh.write(json.dumps(record, default=_plain) + "\n")
+    """Append one JSON line and flush it to disk, so an interrupted run keeps it.
+
+    A file whose last line has no newline was cut by a kill mid-write: readers skip that
+    line, so it is cut off before the append (appending after it would glue the two into
+    one invalid line in the middle of the file). A last line that is complete JSON and only
+    lacks its newline is kept and ended.
+    """
+    line = (json.dumps(record, default=_plain) + "\n").encode()
+    with open(path, "ab+") as fh:
+        size = fh.seek(0, os.SEEK_END)
+        if size:
+            fh.seek(size - 1)
+            if fh.read(1) != b"\n":
+                fh.seek(0)
+                data = fh.read()
+                start = data.rfind(b"\n") + 1
+                try:
+                    json.loads(data[start:])
+                    line = b"\n" + line
+                except ValueError:
+                    fh.truncate(start)
+        fh.write(line)
         fh.flush()
         os.fsync(fh.fileno())

@@ -13,7 +13,7 @@ import pytest
 
 from dressing_sim.cli import main
 from dressing_sim.dressing.experiment import read_trials, run_trials, summarise, table_ii
-from dressing_sim.dressing.trial import TrialConfig, path_error, run_trial
+from dressing_sim.dressing.trial import TrialConfig, path_error, run_trial, settings_digest
 from dressing_sim.errors import ConfigError, DatasetError, InvalidName
 from dressing_sim.users import builtin_user
 
@@ -82,6 +82,29 @@ def test_trials_file_resume_and_torn_line(tmp_path: Path, records: list[dict[str
     assert len(out) == 1 and len(path.read_text().strip().split("\n")) == 1
     table = table_ii(summarise(out))
     assert "user1" in table and "2.60 (1.34)" in table and "of 1" in table
+
+
+def test_a_resume_after_a_torn_line_appends_on_a_new_line(
+    tmp_path: Path, records: list[dict[str, Any]], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import dressing_sim.dressing.experiment as experiment
+
+    def fake_trial(profile: Any, config: TrialConfig, *, trial: int, sink: Any = None) -> Any:
+        return {**records[0], "trial": trial, "settings": settings_digest(profile, config)}
+
+    monkeypatch.setattr(experiment, "run_trial", fake_trial)
+    path = tmp_path / "trials.jsonl"
+    first = json.dumps(records[0])
+    path.write_text(first + "\n" + first[:40], encoding="utf-8")  # trial 1 cut by a kill
+    out = run_trials([builtin_user("user1")], [FAST], 3, tmp_path, jobs=1, resume=True)
+    assert [r["trial"] for r in out] == [0, 1, 2]
+    lines = path.read_text(encoding="utf-8").split("\n")
+    assert lines[0] == first and lines[-1] == "" and len(lines) == 4
+    assert [r["trial"] for r in read_trials(path)] == [0, 1, 2]
+    # A last record that is whole and lacks only its newline is kept.
+    path.write_text(first, encoding="utf-8")
+    out = run_trials([builtin_user("user1")], [FAST], 2, tmp_path, jobs=1, resume=True)
+    assert [r["trial"] for r in read_trials(path)] == [0, 1]
 
 
 @pytest.mark.parametrize(
