@@ -46,6 +46,14 @@ def test_person_force_aborts_above_abort_level() -> None:
     assert m.events[-1].part == "forearm" and m.events[-1].value == 35.5
 
 
+def test_an_abort_reports_the_larger_of_the_wrist_and_the_person() -> None:
+    m = _monitor()
+    assert m.check(36.0, {"right_upper_arm": 60.0, "right_forearm": 40.0}) is Tier.ABORT
+    assert (m.events[-1].part, m.events[-1].value) == ("right_upper_arm", 60.0)
+    assert m.check(-50.0, {"right_upper_arm": 40.0}) is Tier.ABORT
+    assert (m.events[-1].part, m.events[-1].value) == (None, 50.0)
+
+
 @pytest.mark.parametrize("part", sorted(SEGMENT_REGION))
 def test_hard_fail_at_each_region_limit(part: str) -> None:
     limit = ISO_QUASI_STATIC[SEGMENT_REGION[part]]

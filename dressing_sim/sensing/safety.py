@@ -190,9 +190,7 @@ class SafetyMonitor:
             else:
                 continue
             # The worst part wins; between equal tiers the larger force is reported.
-            if part_tier.severity > tier.severity or (
-                part_tier is tier and part is not None and force > value
-            ):
+            if part_tier.severity > tier.severity or (part_tier is tier and force > value):
                 tier, value, part = part_tier, force, name
 
         if tier.severity >= Tier.WARN.severity:
