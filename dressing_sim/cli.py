@@ -515,12 +515,13 @@ class Dress:
     trial: tyro.conf.OmitArgPrefixes[TrialArgs] = field(default_factory=TrialArgs)
 
     def run(self) -> int:
-        from dressing_sim.dressing.experiment import check_resume, save_config
+        from dressing_sim.dressing.experiment import check_resume, check_run, save_config
         from dressing_sim.io import ensure_dir
 
         profile = _profile(self.user, self.user_file, self.random_user)
         config = self.trial.config()
         target = _rerun_target(self.rerun)
+        check_run(self.trials, self.jobs, recording=target.mode != "off")
         out = ensure_dir(self.out)
         payload = {"user": profile.to_dict(), "trial": config.to_dict(), "trials": self.trials}
         rules = [config.optimiser]
@@ -606,13 +607,14 @@ class Experiment:
         ]
 
     def run(self) -> int:
-        from dressing_sim.dressing.experiment import check_resume, save_config
+        from dressing_sim.dressing.experiment import check_resume, check_run, save_config
         from dressing_sim.io import ensure_dir
 
         profiles = [_profile(u, None) for u in self.users]
         configs = self.configs()
         names = [c.optimiser for c in configs]
         target = _rerun_target(self.rerun)
+        check_run(self.trials, self.jobs, recording=target.mode != "off")
         out = ensure_dir(self.out)
         payload = {
             "users": list(self.users),

@@ -7,10 +7,23 @@ them into a one-line message and exit code 2.
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Any
+
+
+def _rebuild(cls: type[DressingSimError], args: tuple[Any, ...], state: dict[str, Any]) -> Any:
+    err = cls.__new__(cls)
+    err.args = args
+    err.__dict__.update(state)
+    return err
 
 
 class DressingSimError(Exception):
     """Root of every error raised on purpose by dressing_sim."""
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Pickle without calling __init__: subclasses take other arguments than their
+        # message, and an error raised in a worker process must reach the parent intact.
+        return (_rebuild, (type(self), self.args, self.__dict__))
 
 
 class ConfigError(DressingSimError):

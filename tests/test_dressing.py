@@ -15,6 +15,8 @@ from dressing_sim.cli import main
 from dressing_sim.dressing.experiment import read_trials, run_trials, summarise, table_ii
 from dressing_sim.dressing.trial import TrialConfig, path_error, run_trial, settings_digest
 from dressing_sim.errors import ConfigError, DatasetError, InvalidName
+from dressing_sim.sensing.force import ForceConfig
+from dressing_sim.sensing.safety import SafetyConfig
 from dressing_sim.users import builtin_user
 
 FAST = TrialConfig(jacket="coarse", perception="truth", t_max=2)
@@ -119,6 +121,11 @@ def test_a_resume_after_a_torn_line_appends_on_a_new_line(
         ({"w0_offset": -0.01}, "w0_offset"),
         ({"w0_offset": 0.5}, "w0_offset"),
         ({"beyond_jacket_reach": "yes"}, "beyond_jacket_reach"),
+        ({"force": ForceConfig(threshold=15.0)}, "threshold"),
+        ({"force": ForceConfig(rate_hz=50.0)}, "force.rate_hz"),
+        ({"force": ForceConfig(noise_std=1.0)}, "force.noise_std"),
+        ({"force": ForceConfig(noise_seed=3)}, "force.noise_seed"),
+        ({"safety": SafetyConfig(warn=4.0, abort=35.0)}, "threshold"),
     ],
 )
 def test_trial_config_errors(kwargs: dict[str, Any], field: str) -> None:
@@ -148,6 +155,11 @@ def test_the_cli_defaults_are_the_trial_defaults() -> None:
         (["dress", "--approach", "0.5"], "approach"),
         (["dress", "--detect", "sideways"], "detect: unknown value 'sideways'"),
         (["dress", "--trials", "0"], "trials"),
+        (["dress", "--trials", "-1"], "trials"),
+        (["dress", "--jobs", "-1"], "jobs"),
+        (["dress", "--threshold", "20"], "threshold: must be below the warn tier (15 N)"),
+        (["dress", "--warn", "4"], "threshold: must be below the warn tier (4 N); got 5 N"),
+        (["experiment", "--users", "user1", "--trials", "0"], "trials"),
         (["dress", "--rerun", "save", "x.txt"], "rerun"),
         (["dress", "--user-file", "/nonexistent/u.toml"], "user_file"),
         (["experiment", "--users", "user1", "ghost"], "user: unknown value 'ghost'"),
@@ -162,6 +174,7 @@ def test_the_cli_defaults_are_the_trial_defaults() -> None:
         (["experiment", "--rule-rates", "adam=0.01", "adam=0.02"], "'adam' is given twice"),
         (["user", "show", "ghost"], "user: unknown value 'ghost'"),
         (["user", "new", "--seed", "1", "--out", "u.txt"], "out"),
+        (["user", "new", "--seed", "1", "--out", "/dev/null/u.toml"], "out: cannot write"),
     ],
 )
 def test_cli_bad_input(
@@ -174,7 +187,18 @@ def test_cli_bad_input(
     assert code == 2
     assert needle in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
-    assert not (tmp_path / "o" / "trials.jsonl").exists()
+    assert not (tmp_path / "o").exists()  # nothing written, not even config.json
+
+
+def test_cli_recording_with_workers_writes_nothing(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    rrd = tmp_path / "x.rrd"
+    argv = ["experiment", "--users", "user1", "--jobs", "2", "--rerun", "save", str(rrd)]
+    assert main([*argv, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "rerun: recording needs --jobs 1" in err and len(err.strip().splitlines()) == 1
+    assert not rrd.exists() and not (tmp_path / "o").exists()
 
 
 def test_unwritable_output_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -514,3 +538,47 @@ def test_cli_resume_refuses_records_from_other_settings_and_keeps_config(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "resume: 1 finished trial" in err[0]
     assert (out / "config.json").read_text() == saved
+
+
+def test_a_failed_parallel_trial_keeps_the_others_that_ran() -> None:
+    import threading
+    from concurrent.futures import Future
+
+    from dressing_sim.dressing.experiment import collect
+
+    done, failed, running, pending = (Future[dict[str, Any]]() for _ in range(4))
+    done.set_result({"trial": 0})
+    failed.set_exception(ConfigError("rule", "broken"))
+    running.set_running_or_notify_cancel()
+
+    def executor_later() -> None:
+        running.set_result({"trial": 2})
+        # What the pool does when it reaches a queued call: run it, or report it cancelled.
+        assert not pending.set_running_or_notify_cancel()
+
+    kept: list[dict[str, Any]] = []
+    timer = threading.Timer(0.05, executor_later)
+    timer.start()
+    with pytest.raises(ConfigError, match="rule: broken"):
+        collect([done, failed, running, pending], kept.append)
+    timer.join()
+    assert sorted(r["trial"] for r in kept) == [0, 2]
+    assert pending.cancelled()
+
+
+def test_errors_survive_a_trip_to_a_worker_process() -> None:
+    import pickle
+
+    from dressing_sim.dressing.motion import Unreachable
+    from dressing_sim.dressing.rig import SafetyAbort
+
+    for err in (
+        ConfigError("threshold", "too high"),
+        InvalidName("user", "ghost", ["user1", "user2"]),
+        Unreachable("target 1.3 m from the shoulder"),
+        SafetyAbort("36 N on the forearm"),
+        DatasetError("line 2 is not valid JSON"),
+    ):
+        back = pickle.loads(pickle.dumps(err))
+        assert type(back) is type(err) and str(back) == str(err)
+        assert back.__dict__ == err.__dict__

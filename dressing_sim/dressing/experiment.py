@@ -15,7 +15,7 @@ import multiprocessing
 import os
 import sys
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -138,6 +138,45 @@ def _run_one(args: tuple[dict[str, Any], TrialConfig, int]) -> dict[str, Any]:
     return run_trial(UserProfile.from_dict(data), config, trial=trial)
 
 
+def check_run(trials: int, jobs: int, *, recording: bool) -> int:
+    """Check a run's trial and worker counts before anything is written; the workers to use.
+
+    Raises:
+        ConfigError: ``trials`` < 1, ``jobs`` < 0, or a recording with more than one worker.
+    """
+    integer("trials", trials, 1)
+    integer("jobs", jobs, 0, note="(0: one per core)")
+    jobs = jobs or (os.cpu_count() or 1)
+    if recording and jobs > 1:
+        raise ConfigError("rerun", "recording needs --jobs 1 (one process writes the recording)")
+    return jobs
+
+
+def collect(
+    futures: Sequence[Future[dict[str, Any]]], finished: Callable[[dict[str, Any]], None]
+) -> None:
+    """Hand each record to ``finished`` as its trial ends; re-raise the first error at the end.
+
+    After an error the trials not yet started are cancelled, but those already running are
+    waited for and kept: leaving the pool would wait for them anyway and drop their records.
+    """
+    error: BaseException | None = None
+    for future in as_completed(futures):
+        if future.cancelled():
+            continue
+        try:
+            record = future.result()
+        except Exception as exc:
+            if error is None:
+                error = exc
+                for other in futures:
+                    other.cancel()
+            continue
+        finished(record)
+    if error is not None:
+        raise error
+
+
 def run_trials(
     profiles: Sequence[UserProfile],
     configs: Sequence[TrialConfig],
@@ -157,11 +196,7 @@ def run_trials(
         ConfigError: ``resume`` and a finished trial was run with other settings
             (:func:`check_resume`); a bad ``trials`` or ``jobs``; a recording with ``jobs`` > 1.
     """
-    integer("trials", trials, 1)
-    integer("jobs", jobs, 0, note="(0: one per core)")
-    jobs = jobs or (os.cpu_count() or 1)
-    if sink is not None and jobs > 1:
-        raise ConfigError("rerun", "recording needs --jobs 1 (one process writes the recording)")
+    jobs = check_run(trials, jobs, recording=sink is not None)
     out = ensure_dir(out)
     path = out / TRIALS_FILE
     done = check_resume(out, profiles, configs, trials) if resume else []
@@ -187,8 +222,7 @@ def run_trials(
     else:
         with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=_SPAWN) as pool:
             futures = [pool.submit(_run_one, (p.to_dict(), c, t)) for p, c, t in todo]
-            for future in as_completed(futures):
-                finished(future.result())
+            collect(futures, finished)
     records.sort(key=trial_key)
     return records
 

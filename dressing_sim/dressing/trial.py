@@ -31,7 +31,7 @@ from dressing_sim.dressing.motion import MotionConfig
 from dressing_sim.dressing.person import PersonFollower
 from dressing_sim.dressing.probe import PhysicsProbe, Snapshot
 from dressing_sim.dressing.rig import DressingRig, RigConfig
-from dressing_sim.errors import InvalidName, ProbeAborted
+from dressing_sim.errors import ConfigError, InvalidName, ProbeAborted
 from dressing_sim.io import json_plain
 from dressing_sim.optim.algorithm import OptimisationResult, OptimiserConfig, optimise_path
 from dressing_sim.optim.rules import make_rule, resolve_rule, rule_source
@@ -80,6 +80,9 @@ class TrialConfig:
     """Time the person takes to move the hand to the start before the robot comes (s)."""
     motion: MotionConfig = field(default_factory=MotionConfig)
     force: ForceConfig = field(default_factory=ForceConfig)
+    """Window, threshold, test and direction of the resistance detector. Its rate, noise and
+    noise seed come from ``motion.control_rate``, ``sensor_noise`` and ``seed``, and are
+    refused here."""
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     rig: RigConfig = field(default_factory=RigConfig)
     fault: FaultConfig = field(default_factory=FaultConfig)
@@ -109,6 +112,22 @@ class TrialConfig:
         boolean("beyond_jacket_reach", self.beyond_jacket_reach)
         integer("t_max", self.t_max, 1, 50)
         integer("seed", self.seed, 0)
+        # A trial sets these three from its own fields (force_config); a value given here
+        # would be ignored, so it is refused instead.
+        defaults = ForceConfig()
+        for name, where in (
+            ("rate_hz", "motion.control_rate (the force is read once per control tick)"),
+            ("noise_std", "sensor_noise"),
+            ("noise_seed", "seed (the trial's seed seeds the noise)"),
+        ):
+            if getattr(self.force, name) != getattr(defaults, name):
+                raise ConfigError(f"force.{name}", f"is set by the trial: use {where} instead")
+        if self.force.threshold >= self.safety.warn:
+            raise ConfigError(
+                "threshold",
+                f"must be below the warn tier ({self.safety.warn:g} N); "
+                f"got {self.force.threshold:g} N",
+            )
 
     def force_config(self) -> ForceConfig:
         f = self.force

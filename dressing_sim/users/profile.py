@@ -373,15 +373,17 @@ def load_profile(path: str | os.PathLike[str]) -> UserProfile:
 
 
 def save_profile(profile: UserProfile, path: str | os.PathLike[str]) -> None:
-    """Write the profile as TOML, atomically (a temporary file beside ``path``, then rename)."""
+    """Write the profile as TOML, atomically (a temporary file beside ``path``, then rename).
+
+    Raises:
+        ConfigError: ``profile`` is not a UserProfile.
+        OSError: ``path`` cannot be written (the caller knows which option named it).
+    """
     if not isinstance(profile, UserProfile):
         raise ConfigError("profile", f"must be a UserProfile; got {type(profile).__name__}")
     path = Path(path)
     text = format_profile(profile)
-    try:
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    except OSError as err:
-        raise ConfigError("user_file", f"cannot write {str(path)!r}: {err.strerror}") from None
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
