@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from record_checks import check_record
 
 import dressing_sim as ds
 
@@ -71,6 +72,7 @@ def test_the_readme_example_runs_and_prints_what_it_says() -> None:
     assert right["energies"][0] > 5.0
     first = [d["magnitude"] for d in right["detections"] if d["iteration"] == 1]
     assert math.fsum(first) == pytest.approx(right["energies"][0])
+    assert check_record(record, scope["config"]) > 0  # type: ignore[arg-type]
     lines = printed.getvalue().splitlines()
     assert lines[0].startswith(right["termination"])
     assert lines[1] == f"{right['error_initial']['mean']} -> {right['error_final']['mean']}"

@@ -10,10 +10,11 @@ from typing import Any
 
 import numpy as np
 import pytest
+from record_checks import check_record
 
 from dressing_sim.cli import main
 from dressing_sim.dressing.experiment import read_trials, run_trials, summarise, table_ii
-from dressing_sim.dressing.trial import TrialConfig, path_error, run_trial, settings_digest
+from dressing_sim.dressing.trial import TrialConfig, run_trial, settings_digest
 from dressing_sim.errors import ConfigError, DatasetError, InvalidName
 from dressing_sim.sensing.force import ForceConfig
 from dressing_sim.sensing.safety import SafetyConfig
@@ -38,37 +39,9 @@ def test_trial_is_deterministic(records: list[dict[str, Any]]) -> None:
 
 
 def test_record_invariants(records: list[dict[str, Any]]) -> None:
-    rec = records[0]
-    assert [a["side"] for a in rec["arms"]] == ["right", "left"]
-    for arm in rec["arms"]:
-        paths = [np.array(p) for p in arm["paths"]]
-        for p in paths:  # the hand and shoulder waypoints never move
-            assert np.array_equal(p[0], paths[0][0])
-            assert np.array_equal(p[-1], paths[0][-1])
-        for t, energy in enumerate(arm["energies"], start=1):
-            total = sum(d["magnitude"] for d in arm["detections"] if d["iteration"] == t)
-            assert energy == pytest.approx(total, rel=1e-12, abs=1e-12)
-        assert arm["iterations"] <= FAST.t_max
-        for d in arm["detections"]:
-            assert d["magnitude"] > FAST.force.threshold
-        truth = np.array(arm["truth"])
-        assert path_error(truth, truth)["max"] < 1e-6  # sqrt of rounding-level distances
-        assert all(math.isfinite(v) for v in arm["peak_person"].values())
-        # A mean over ticks never exceeds the largest tick, part by part.
-        assert arm["peak_person_sustained"].keys() == arm["peak_person"].keys()
-        for part, sustained in arm["peak_person_sustained"].items():
-            assert 0.0 <= sustained <= arm["peak_person"][part]
-    assert rec["peak_person_force_sustained"] <= rec["peak_person_force"]
-    assert rec["energy"] == pytest.approx(sum(sum(a["energies"]) for a in rec["arms"]))
-    assert rec["termination"] in (
-        "converged",
-        "t_max",
-        "safety_abort",
-        "unstable",
-        "unreachable",
-        "perception_failed",
-        "waypoint_limit",
-    )
+    # user1 from the true path meets no resistance; the README example (test_api.py) and
+    # the abort in test_faults.py check the same invariants on records with detections.
+    assert check_record(records[0], FAST) == 0
 
 
 def test_trials_file_resume_and_torn_line(tmp_path: Path, records: list[dict[str, Any]]) -> None:
@@ -230,19 +203,6 @@ def test_parallel_trials_match_serial(tmp_path: Path, records: list[dict[str, An
     assert json.dumps(_strip(parallel[0]), sort_keys=True) == json.dumps(
         _strip(records[0]), sort_keys=True
     )
-
-
-def test_resistance_sources_line_up_with_detections(records: list[dict[str, Any]]) -> None:
-    for arm in records[0]["arms"]:
-        sources = arm["resistance_sources"]
-        assert all(set(s) == {"cloth", "robot"} and min(s.values()) >= 0.0 for s in sources)
-        # Every termination: an abort keeps the detections of the iteration it cut short.
-        assert len(sources) == len(arm["detections"])
-        # The signed change each was detected on: |F| is the magnitude the energy adds.
-        changes = arm["resistance_changes"]
-        assert len(changes) == len(sources)
-        for change, det in zip(changes, arm["detections"], strict=True):
-            assert abs(change) == det["magnitude"]
 
 
 def test_second_arm_out_of_jacket_reach_is_unreachable() -> None:

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 import pytest
+from record_checks import check_record
 
 from dressing_sim.dressing.experiment import read_trials, run_trials
 from dressing_sim.dressing.faults import FaultConfig
@@ -122,10 +123,12 @@ def test_an_abort_after_a_detection_keeps_the_detection() -> None:
             self.logged.append((self.iteration, magnitude))
 
     sink = Detections()
-    arm = _arm(run_trial(builtin_user("user6"), config, sink=sink))
+    rec = run_trial(builtin_user("user6"), config, sink=sink)
+    arm = _arm(rec)
     assert arm["termination"] == "safety_abort"
     assert arm["iterations"] == 0 and arm["energies"] == []
     assert [d["iteration"] for d in arm["detections"]] == [1]
+    assert check_record(rec, config) == 1
     assert len(arm["resistance_sources"]) == len(arm["detections"])
     # A growing force: the cloth pressing as the path runs below the arm.
     assert arm["resistance_changes"] == [arm["detections"][0]["magnitude"]]

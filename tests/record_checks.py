@@ -1,0 +1,65 @@
+"""Invariants every dressing trial record must keep, for tests that run a trial."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+from dressing_sim.dressing.trial import TrialConfig, path_error
+
+TERMINATIONS = (
+    "converged",
+    "t_max",
+    "safety_abort",
+    "unstable",
+    "unreachable",
+    "perception_failed",
+    "waypoint_limit",
+)
+
+
+def check_record(rec: dict[str, Any], config: TrialConfig) -> int:
+    """Assert the record's invariants; the number of detections they were checked on.
+
+    Callers whose trial must resist assert that number is above 0, so that the checks on
+    detections are not vacuous.
+    """
+    assert [a["side"] for a in rec["arms"]] == ["right", "left"]
+    detections = 0
+    for arm in rec["arms"]:
+        paths = [np.array(p) for p in arm["paths"]]
+        for p in paths:  # the hand and shoulder waypoints never move
+            assert np.array_equal(p[0], paths[0][0])
+            assert np.array_equal(p[-1], paths[0][-1])
+        for t, energy in enumerate(arm["energies"], start=1):
+            total = sum(d["magnitude"] for d in arm["detections"] if d["iteration"] == t)
+            assert energy == pytest.approx(total, rel=1e-12, abs=1e-12)
+        assert arm["iterations"] <= config.t_max
+        assert len(arm["energies"]) == arm["iterations"]
+        for d in arm["detections"]:
+            assert d["magnitude"] > config.force.threshold
+            assert 1 <= d["iteration"] <= arm["iterations"] + 1
+        detections += len(arm["detections"])
+        # Every termination: an abort keeps the detections of the iteration it cut short.
+        sources = arm["resistance_sources"]
+        assert all(set(s) == {"cloth", "robot"} and min(s.values()) >= 0.0 for s in sources)
+        assert len(sources) == len(arm["detections"])
+        # The signed change each was detected on: |F| is the magnitude the energy adds.
+        changes = arm["resistance_changes"]
+        assert len(changes) == len(sources)
+        for change, det in zip(changes, arm["detections"], strict=True):
+            assert abs(change) == det["magnitude"]
+        truth = np.array(arm["truth"])
+        assert path_error(truth, truth)["max"] < 1e-6  # sqrt of rounding-level distances
+        assert all(math.isfinite(v) for v in arm["peak_person"].values())
+        # A mean over ticks never exceeds the largest tick, part by part.
+        assert arm["peak_person_sustained"].keys() == arm["peak_person"].keys()
+        for part, sustained in arm["peak_person_sustained"].items():
+            assert 0.0 <= sustained <= arm["peak_person"][part]
+    assert rec["peak_person_force_sustained"] <= rec["peak_person_force"]
+    assert rec["energy"] == pytest.approx(sum(sum(a["energies"]) for a in rec["arms"]))
+    assert rec["termination"] in TERMINATIONS
+    return detections
