@@ -264,12 +264,19 @@ class DressingRig:
         return out
 
     def tare(self, seconds: float = 0.2) -> None:
-        """Hold still, average the active wrist reading and tare the pipeline on it."""
+        """Hold still, average the active wrist reading and tare the pipeline on it.
+
+        The force on the person is checked at every tick as in :meth:`tick`; the wrist has
+        no windowed force before its tare, so it counts as 0 here.
+        """
         n = max(1, round(seconds * self.motion.control_rate))
         readings = []
         for _ in range(n):
             self._advance()
             readings.append(self.reading(self.active))
+            forces = self.person_forces()
+            self.peaks.note_person(forces)
+            self._stop_if_unsafe(self.safety.check(0.0, forces), 0.0, forces)
         self.pipeline.tare(np.array(readings))
         self.last_sample = None
 
@@ -324,13 +331,17 @@ class DressingRig:
         self.ticks += 1
         self.last_sample = sample
         self._log(sample, forces)
+        self._stop_if_unsafe(tier, sample.F, forces)
+        return sample
+
+    @staticmethod
+    def _stop_if_unsafe(tier: Tier, windowed: float, forces: Mapping[str, float]) -> None:
         if tier in (Tier.ABORT, Tier.HARD_FAIL):
             worst = max(forces, key=lambda k: forces[k])
             raise SafetyAbort(
-                f"{tier.value}: windowed wrist force {abs(sample.F):.1f} N, "
+                f"{tier.value}: windowed wrist force {abs(windowed):.1f} N, "
                 f"largest force on the person {forces[worst]:.1f} N ({worst})"
             )
-        return sample
 
     def _log(self, sample: ForceSample, forces: Mapping[str, float]) -> None:
         sink = self.sink
