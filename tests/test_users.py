@@ -359,9 +359,10 @@ def test_bad_files(tmp_path: Path) -> None:
     with pytest.raises(ConfigError) as err:
         load_profile(bad)
     assert err.value.field == "user_file" and "TOML" in str(err.value)
-    with pytest.raises(ConfigError) as err:
+    # Which option named the file is the caller's to say (the CLI: --out).
+    with pytest.raises(FileNotFoundError):
         save_profile(builtin_user("user1"), tmp_path / "no" / "such" / "dir" / "u.toml")
-    assert err.value.field == "user_file"
+    assert not list(tmp_path.rglob("*.tmp"))
 
 
 def test_python_construction_is_validated() -> None:
