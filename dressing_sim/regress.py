@@ -250,10 +250,17 @@ def measure_spread(gold: dict[str, Any], runs: Sequence[dict[str, Any]]) -> dict
 
     An iteration that no spread run reached has spread None.
     """
+
+    def largest(devs: list[float]) -> float:
+        # Python's max() drops a NaN that is not first; a NaN must show in the spread.
+        if any(math.isnan(d) for d in devs):
+            return math.nan
+        return max(devs, default=0.0)
+
     energy: list[float | None] = []
     for i, g in enumerate(gold["energies"]):
         devs = [abs(r["energies"][i] - g) for r in runs if len(r["energies"]) > i]
-        energy.append(max(devs) if devs else None)
+        energy.append(largest(devs) if devs else None)
     out: dict[str, Any] = {
         "energy": energy,
         "iterations": max((abs(r["iterations"] - gold["iterations"]) for r in runs), default=0),
@@ -261,7 +268,7 @@ def measure_spread(gold: dict[str, Any], runs: Sequence[dict[str, Any]]) -> dict
         f"/{len(runs)}",
     }
     for key in SCALARS:
-        out[key] = max((abs(r[key] - gold[key]) for r in runs), default=0.0)
+        out[key] = largest([abs(r[key] - gold[key]) for r in runs])
     return out
 
 
@@ -369,6 +376,9 @@ def _boundary_by_arm(doc: dict[str, Any]) -> dict[str, list[str]]:
         agree, runs = nudge["termination_agrees"].split("/")
         if agree != runs:
             whys.append(f"only {agree} of {runs} nudges end the same way")
+        values = [d for d in nudge["energy"] if d is not None] + [nudge[k] for k in SCALARS]
+        if not all(math.isfinite(v) for v in values):
+            whys.append("a nudged run or the golden run has a value that is not finite")
         if whys:
             out[side] = whys
     return out
@@ -449,7 +459,13 @@ def add(
 
 
 def _bad(path: Path, what: str) -> DatasetError:
-    return DatasetError(f"{path}: {what} (regenerate the baselines with `{COMMAND}`)")
+    if Path(path).stem in BASELINE_NAMES:
+        return DatasetError(f"{path}: {what} (regenerate the baselines with `{COMMAND}`)")
+    # An added baseline's definition is its file, so `update` cannot rebuild a broken one.
+    return DatasetError(
+        f"{path}: {what} (an added baseline: delete the file, or add it again with "
+        "`dressing-sim regress add`)"
+    )
 
 
 def _is_num(v: object) -> bool:
@@ -593,6 +609,8 @@ def compare(
             d = abs(float(got[key]) - float(gold[key]))
             row(side, label, _num(gold[key]), _num(got[key]), _num(d), _num(tol[key]),
                 d <= float(tol[key]))  # fmt: skip
+    for side in fresh_arms.keys() - doc["arms"].keys():  # e.g. an arm lost from the file
+        row(side, "arm", "missing", "present", "-", "-", False)
     return rows
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 import re
 import subprocess
 import sys
@@ -101,6 +102,20 @@ def test_notes_name_other_versions_and_another_machine() -> None:
     assert regress.version_notes({"a": unknown}) == ["note: a does not say which machine made it"]
 
 
+def test_a_nan_in_a_nudged_run_is_a_boundary_not_a_floor() -> None:
+    gold = _arm("right", [12.0, 6.0])
+    nan_run = _arm("right", [math.nan, 6.0])
+    for runs in ([nan_run, _arm("right", [12.5, 6.0])], [_arm("right", [12.5, 6.0]), nan_run]):
+        spread = regress.measure_spread(gold, runs)
+        assert math.isnan(spread["energy"][0])
+    b = regress.Baseline(user="user1", optimiser="adam")
+    nudged = _summary([math.nan, 6.0, 2.5, 0.8], [3.0, 0.0])
+    doc = regress.build_baseline(b, regress.baseline_config(b), GOLDEN, {"nudge:a": nudged})
+    assert regress.boundary_reasons(doc) == [
+        "right: a nudged run or the golden run has a value that is not finite"
+    ]
+
+
 def test_identical_passes() -> None:
     report = regress.evaluate({"user1-adam": _doc()}, {"user1-adam": copy.deepcopy(GOLDEN)})
     assert report.ok
@@ -127,6 +142,16 @@ def test_different_iteration_count_and_curve_length_fail() -> None:
     assert ("right", "iterations") in quantities
     assert ("right", "energy curve length") in quantities
     assert ("right", "energy it 4 (N)") in quantities
+
+
+def test_an_arm_on_one_side_only_fails() -> None:
+    doc = _doc()
+    del doc["arms"]["left"]
+    report = regress.evaluate({"user1-adam": doc}, {"user1-adam": copy.deepcopy(GOLDEN)})
+    assert [(r.arm, r.quantity, r.golden) for r in report.failures] == [("left", "arm", "missing")]
+    fresh = copy.deepcopy(GOLDEN)
+    fresh["arms"].pop()
+    assert [(r.arm, r.quantity, r.fresh) for r in _failures(fresh)] == [("left", "arm", "missing")]
 
 
 def test_longer_curve_fails_even_when_count_agrees() -> None:
@@ -193,6 +218,17 @@ def test_malformed_file_raises_dataset_error(tmp_path: Path, content: Any, messa
     with pytest.raises(DatasetError, match=message) as info:
         regress.load_baselines(tmp_path, ["user1-adam"])
     assert str(path) in str(info.value)
+    assert "regenerate the baselines with `dressing-sim regress update`" in str(info.value)
+
+
+def test_a_broken_added_baseline_is_not_sent_to_update(tmp_path: Path) -> None:
+    # update cannot rebuild an added baseline: its definition is the broken file itself.
+    (tmp_path / "user2-mine.json").write_text("{not json")
+    with pytest.raises(DatasetError) as info:
+        regress.baselines_in(tmp_path)
+    assert "user2-mine.json: not readable as JSON" in str(info.value)
+    assert "delete the file, or add it again with `dressing-sim regress add`" in str(info.value)
+    assert "regress update" not in str(info.value)
 
 
 def test_missing_folder_or_file_raises_dataset_error(tmp_path: Path) -> None:
