@@ -19,15 +19,19 @@ def is_real(value: object) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
+def _num(x: float) -> str:
+    return str(x) if isinstance(x, int) else f"{x:g}"  # integer bounds in full
+
+
 def _bounds(lo: float, hi: float, lo_open: bool, hi_open: bool, unit: str) -> str:
     if math.isinf(lo) and math.isinf(hi):
         text = ""
     elif math.isinf(hi):
-        text = f" {'>' if lo_open else '>='} {lo:g}"
+        text = f" {'>' if lo_open else '>='} {_num(lo)}"
     elif math.isinf(lo):
-        text = f" {'<' if hi_open else '<='} {hi:g}"
+        text = f" {'<' if hi_open else '<='} {_num(hi)}"
     else:
-        text = f" in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+        text = f" in {'(' if lo_open else '['}{_num(lo)}, {_num(hi)}{')' if hi_open else ']'}"
     if not unit:
         return text
     return f"{text} {unit}" if text else f" ({unit})"
@@ -45,9 +49,12 @@ def real(
 ) -> float:
     """``value`` as a float if it is a finite number within the bounds, else ConfigError."""
     # isinstance rather than is_real(), so that the type checker narrows value.
-    number = (
-        math.nan if isinstance(value, bool) or not isinstance(value, numbers.Real) else float(value)
-    )
+    number = math.nan
+    if isinstance(value, numbers.Real) and not isinstance(value, bool):
+        try:
+            number = float(value)
+        except OverflowError:  # an integer beyond float range (TOML integers have no bound)
+            pass
     ok = math.isfinite(number)
     ok = ok and (number > lo if lo_open else number >= lo)
     ok = ok and (number < hi if hi_open else number <= hi)

@@ -353,6 +353,7 @@ class User:
 
 def _profile(user: str | None, user_file: Path | None, random_seed: int | None = None) -> Any:
     from dressing_sim.users import USER_NAMES, builtin_user, load_profile, random_user
+    from dressing_sim.users.profile import MAX_SEED
 
     chosen = [x is not None for x in (user, user_file, random_seed)]
     if sum(chosen) > 1:
@@ -360,7 +361,7 @@ def _profile(user: str | None, user_file: Path | None, random_seed: int | None =
     if user_file is not None:
         return load_profile(user_file)
     if random_seed is not None:
-        integer("random_user", random_seed, 0, note="(a seed)")
+        integer("random_user", random_seed, 0, MAX_SEED, note="(a seed)")
         return random_user(random_seed)
     name = user or "user1"
     if name.startswith("random") and name[6:].isdigit():

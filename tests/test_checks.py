@@ -37,6 +37,8 @@ from dressing_sim.vision.forest import ForestConfig
         (("e", True), {}, "e: must be a finite number; got True"),
         (("f", math.inf, 0.0), {}, "f: must be a finite number >= 0; got inf"),
         (("g", math.nan), {"unit": "kg"}, "g: must be a finite number (kg); got nan"),
+        # TOML integers have no bound; beyond float range is not a number we can use.
+        (("h", 10**400, 0.0, 1.0), {}, f"h: must be a finite number in [0, 1]; got {10**400!r}"),
     ],
 )
 def test_real_rejects_with_the_range_in_the_message(

@@ -85,6 +85,18 @@ def test_save_load_round_trip(tmp_path: Path, profile: UserProfile) -> None:
     assert path.read_text(encoding="utf-8") == text
 
 
+def test_descriptions_round_trip_or_are_refused(tmp_path: Path) -> None:
+    # JSON leaves DEL raw, which TOML forbids; a lone surrogate cannot be written at all.
+    path = tmp_path / "u.toml"
+    for text in ("a\x7fb", "tab\there", 'q"uote\\ \u00e9 \x01 \U0001f600'):
+        profile = dataclasses.replace(builtin_user("user1"), description=text)
+        save_profile(profile, path)
+        assert load_profile(path) == profile
+    with pytest.raises(ConfigError) as err:
+        dataclasses.replace(builtin_user("user1"), description="\ud800")
+    assert err.value.field == "user.description"
+
+
 def test_dict_round_trip_keeps_overrides() -> None:
     p = builtin_user("user5")
     d = p.to_dict()
@@ -238,7 +250,7 @@ def test_random_users_build_into_the_scene() -> None:
         assert not owners & {("robot/", "human/"), ("human/", "robot/")}, seed
 
 
-@pytest.mark.parametrize("seed", [-1, 1.5, True, "3"])
+@pytest.mark.parametrize("seed", [-1, 1.5, True, "3", 2**63, 10**58])
 def test_random_user_bad_seed(seed: Any) -> None:
     with pytest.raises(ConfigError, match="seed"):
         random_user(seed)

@@ -3,7 +3,9 @@
 The file format is documented in ``assets/users/README.md``; the six built-in users live
 there as ``user1.toml`` ... ``user6.toml``. Files hold angles in degrees, Python holds radians.
 ``UserProfile.to_dict`` gives the file-shaped dict (degrees) and ``from_dict`` reads one, so
-``load_profile(save_profile(p))`` returns a profile equal to ``p``.
+``load_profile(save_profile(p))`` returns a profile equal to ``p`` whenever its angles came
+from degrees, as in every file, built-in and random user. An angle set in radians in Python
+may have no decimal degree value that converts back to it exactly; it returns 1 ulp off (20 000 random angles).
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from dressing_sim._checks import is_real
+from dressing_sim._checks import integer, is_real
 from dressing_sim.errors import ConfigError, InvalidName
 from dressing_sim.scene.human import ARM_JOINTS, SIDES, HumanBody
 from dressing_sim.users._fields import (
@@ -103,6 +105,12 @@ class UserProfile:
             )
         if not isinstance(self.description, str):
             raise ConfigError("user.description", f"must be a string; got {self.description!r}")
+        try:
+            self.description.encode("utf-8")  # a lone surrogate has no place in a TOML file
+        except UnicodeEncodeError:
+            raise ConfigError(
+                "user.description", f"must be valid Unicode text; got {self.description!r}"
+            ) from None
         if not isinstance(self.body, HumanBody):
             raise ConfigError("body", f"must be a HumanBody; got {type(self.body).__name__}")
         mass = self.mass
@@ -327,8 +335,9 @@ _TABLE_COMMENTS = {
 
 def _toml_value(value: Any) -> str:
     if isinstance(value, str):
-        # A JSON string is a valid TOML basic string (same escapes, \uXXXX included).
-        return json.dumps(value, ensure_ascii=False)
+        # A JSON string is a valid TOML basic string (same escapes, \uXXXX included), once
+        # DEL is escaped too: JSON allows it raw, TOML does not.
+        return json.dumps(value, ensure_ascii=False).replace("\x7f", "\\u007f")
     if isinstance(value, list | tuple):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     if is_real(value) and math.isfinite(float(value)):
@@ -429,6 +438,10 @@ PERCENTILE_RANGE = (5.0, 95.0)
 _SIZE_CORRELATION = 0.5
 
 
+MAX_SEED = 2**63 - 1
+"""Largest seed of a random user."""
+
+
 def random_user(seed: int) -> UserProfile:
     """A random user from a seed, named ``random<seed>``; the same seed gives the same user.
 
@@ -438,8 +451,8 @@ def random_user(seed: int) -> UserProfile:
     the bounds listed in ``assets/users/README.md``. Angles are drawn in whole tenths of a
     degree and lengths in millimetres so the TOML file is exact and readable.
     """
-    if not (isinstance(seed, int | np.integer) and not isinstance(seed, bool) and seed >= 0):
-        raise ConfigError("seed", f"must be a non-negative integer; got {seed!r}")
+    # Bounded so that the name random<seed> stays within a name's 64 characters.
+    integer("seed", seed, 0, MAX_SEED)
     rng = np.random.default_rng(int(seed))
     normal = statistics.NormalDist()
     z_lo, z_hi = (normal.inv_cdf(p / 100.0) for p in PERCENTILE_RANGE)
