@@ -5,7 +5,8 @@ there as ``user1.toml`` ... ``user6.toml``. Files hold angles in degrees, Python
 ``UserProfile.to_dict`` gives the file-shaped dict (degrees) and ``from_dict`` reads one, so
 ``load_profile(save_profile(p))`` returns a profile equal to ``p`` whenever its angles came
 from degrees, as in every file, built-in and random user. An angle set in radians in Python
-may have no decimal degree value that converts back to it exactly; it returns 1 ulp off (20 000 random angles).
+may have no decimal degree value that converts back to it exactly; it comes back 1 ulp off
+(the worst of 20 000 random angles).
 """
 
 from __future__ import annotations
