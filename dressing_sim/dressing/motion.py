@@ -24,10 +24,13 @@ from dressing_sim.errors import ProbeAborted
 from dressing_sim.scene.compose import DressingScene
 from dressing_sim.scene.robot import ARM_JOINTS, GRIP_DOWN, SIDES, load_baxter_spec
 
-#: Baxter joint speed limits (rad/s): shoulder and elbow joints 2.0, wrist joints 4.0.
+#: Baxter joint speed limits (rad/s): shoulder and elbow joints 2.0, wrist joints 4.0, the
+#: maximum joint speeds of Rethink's SDK wiki (quoted second-hand). The URDF's velocity
+#: limits are lower for the shoulder and elbow (1.5); the README's Motion paragraph says
+#: what that would change.
 JOINT_SPEED = {"s": 2.0, "e": 2.0, "w": 4.0}
 #: Distance from a shoulder mount beyond which a target is out of reach (m); Baxter's arm is
-#: about 1.04 m from s0 to the gripper tip at full stretch.
+#: 1.21 m from s0 to the gripper's endpoint at full stretch, so this keeps a margin.
 MAX_REACH = 1.0
 
 
@@ -36,8 +39,9 @@ class MotionConfig:
     """How the grippers move."""
 
     speed: float = 0.10
-    """Cartesian gripper speed along a segment (m/s); 0.01-0.5. At 0.1 m/s the joint speeds
-    stay far below Baxter's limits."""
+    """Cartesian gripper speed along a segment (m/s); 0.01-0.5. At 0.1 m/s the joints stay
+    below Baxter's limits along a path; the limits bind when IK moves an arm out of a
+    collision (at the start, and near the person's shoulders)."""
     control_rate: float = 100.0
     """IK and control rate (Hz), also the force sampling rate; 20-500."""
     settle_time: float = 0.5

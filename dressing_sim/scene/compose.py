@@ -6,9 +6,9 @@ jacket is a flexcomp ``jacket/cloth`` whose two shoulder patches are held by ``c
 equalities between sites on the vertex bodies and sites on the grippers. The grippers'
 holding pose comes from mink IK, so the scene starts with the jacket already held.
 
-Contact filtering (why the bits below): the cloth touches the person only; the robot
-touches itself and the person; the cloth passes through the robot, whose grippers hold
-it by constraints rather than by friction between fingers and cloth.
+Contact filtering (why the bits below): the cloth touches the person, the stool and the
+floor; the robot touches itself and the person; the cloth passes through the robot, whose
+grippers hold it by constraints rather than by friction between fingers and cloth.
 """
 
 from __future__ import annotations
