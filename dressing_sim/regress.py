@@ -49,10 +49,12 @@ ENERGY_FLOOR = 0.05
 SCALARS: dict[str, tuple[str, float]] = {
     "error_final": ("final error (m)", 0.002),
     "peak_wrist": ("peak wrist F (N)", 0.25),
+    "approach_wrist": ("wrist before tare (N)", 0.25),
 }
 """Per-arm scalars compared within a band: label and floor. The final error is the sum over the
-three waypoints (floor 2 mm); the peak windowed wrist force |F| (floor 5% of tau_f) sees the
-physics even when the optimiser meets no resistance and the path never changes."""
+three waypoints (floor 2 mm); the peak windowed wrist force |F| after the tare (floor 5% of
+tau_f) and the largest raw wrist reading before it (the approach, with the jacket's weight in
+it) see the physics even when the optimiser meets no resistance and the path never changes."""
 
 # Trials run in fresh interpreters: forking a process that already runs threads (BLAS,
 # rerun, a test runner) can deadlock the children.
@@ -187,6 +189,7 @@ def summarise(record: dict[str, Any]) -> dict[str, Any]:
                 "energies": [float(e) for e in a["energies"]],
                 "error_final": float(a["error_final"]["sum"]),
                 "peak_wrist": float(a["peak_wrist_windowed"]),
+                "approach_wrist": float(a["peak_wrist_before_tare"]),
             }
             for a in record["arms"]
         ],
@@ -869,7 +872,9 @@ def _describe(paths: Sequence[Path]) -> None:
                 f"{[round(e, 3) for e in t['energy']]} (seed spread "
                 f"{[None if e is None else round(e, 3) for e in s['seeds']['energy']]}), "
                 f"peak wrist band {t['peak_wrist']:.3g} N (seed spread "
-                f"{s['seeds']['peak_wrist']:.3g}), final error band {t['error_final']:.3g} m "
+                f"{s['seeds']['peak_wrist']:.3g}), before-tare band {t['approach_wrist']:.3g} N "
+                f"(seed spread {s['seeds']['approach_wrist']:.3g}), "
+                f"final error band {t['error_final']:.3g} m "
                 f"(seed spread {s['seeds']['error_final']:.3g}){flag}"
             )
         print(f"wrote {path}")

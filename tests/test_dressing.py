@@ -42,6 +42,11 @@ def test_record_invariants(records: list[dict[str, Any]]) -> None:
     # user1 from the true path meets no resistance; the README example (test_api.py) and
     # the abort in test_faults.py check the same invariants on records with detections.
     assert check_record(records[0], FAST) == 0
+    # Without a detection the windowed wrist force after the tare stays under tau_f; the
+    # approach before it carries the static load (until 2026-12-17 the peak counted it).
+    right = records[0]["arms"][0]
+    assert right["termination"] == "converged"
+    assert right["peak_wrist_windowed"] < FAST.force.threshold < right["peak_wrist_before_tare"]
 
 
 def test_trials_file_resume_and_torn_line(tmp_path: Path, records: list[dict[str, Any]]) -> None:

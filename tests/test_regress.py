@@ -30,6 +30,7 @@ def _arm(side: str, energies: list[float], termination: str = "t_max") -> dict[s
         "energies": energies,
         "error_final": 0.05,
         "peak_wrist": 4.0,
+        "approach_wrist": 9.0,
     }
 
 
@@ -271,9 +272,10 @@ def _heavier_jacket(monkeypatch: pytest.MonkeyPatch) -> None:
     """Make the jacket heavier (0.4 -> 0.6 kg, the top of the valid range) in every scene
     built in this process.
 
-    Measured on user1: the right arm's peak wrist force moves about 1 N (band 0.25 N). A 3x
-    fold stiffness moved it only 0.03 N, and the left arm's peak is chaotic at the 0.6 N
-    level, so stiffness was no reliable witness."""
+    Measured on user1 (2026-12-17): the right arm's wrist reading before the tare moves
+    10.57 -> 13.13 N (band 0.25 N) and its peak after the tare 2.66 -> 3.06 N (band 0.39 N).
+    A 3x fold stiffness once moved the peak only 0.03 N, so stiffness was no reliable
+    witness."""
     original = compose.SceneOptions.jacket_options
 
     def heavier(self: compose.SceneOptions) -> JacketOptions:

@@ -30,6 +30,7 @@ def _fake_trial(shift: float = 0.0) -> Any:
             "energies": [7.0 + wiggle, 0.0],
             "error_final": {"sum": 0.2},
             "peak_wrist_windowed": 9.0 + wiggle,
+            "peak_wrist_before_tare": 12.0 + wiggle,
         }
         return {"arms": [arm], "success": True, "sim_time": 1.0, "wall_time": 0.0}
 

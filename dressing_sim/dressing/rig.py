@@ -106,13 +106,20 @@ class Peaks:
     single sample per body part (what the safety monitor checks, and a single 2 ms contact
     impulse can set it); ``person_sustained`` the largest mean over ``window`` consecutive
     samples (0.15 s at the defaults, the wrist detector's window): the safety tiers are stated
-    for windowed forces. Both count the back-off after an abort.
+    for windowed forces. Both count the back-off after an abort. The wrist peaks count only
+    samples after the active gripper's tare: before it the reading still carries the static
+    load (about 7 N of jacket and gripper), or the other gripper's tare.
     """
 
     window: int = 15
     """Samples the sustained force is averaged over (control ticks)."""
     wrist_windowed: float = 0.0
+    """Largest windowed wrist force |F| since the tare (N)."""
     wrist_combined: float = 0.0
+    """Largest tared wrist force |g| since the tare (N)."""
+    wrist_before_tare: float = 0.0
+    """Largest raw wrist reading |reading| before the tare (N): the approach's load with
+    the static load in it."""
     person: dict[str, float] = field(default_factory=dict)
     person_sustained: dict[str, float] = field(default_factory=dict)
     _recent: dict[str, deque[float]] = field(default_factory=dict, init=False, repr=False)
@@ -121,7 +128,7 @@ class Peaks:
         integer("window", self.window, 1, unit="ticks")
 
     def reset(self) -> None:
-        self.wrist_windowed = self.wrist_combined = 0.0
+        self.wrist_windowed = self.wrist_combined = self.wrist_before_tare = 0.0
         self.person.clear()
         self.person_sustained.clear()
         self._recent.clear()
@@ -170,6 +177,7 @@ class DressingRig:
         self.safety = SafetyMonitor(safety, trigger=force.threshold)
         self.pipeline = ForcePipeline(force)
         self.active = "right"
+        self._tared = False  # whether the pipeline's tare is the active gripper's
         m = scene.model
         self.substeps = max(1, round(1.0 / (motion.control_rate * m.opt.timestep)))
         self._sensor = {s: m.sensor(scene.handles.wrist_force[s]) for s in SIDES}
@@ -278,6 +286,7 @@ class DressingRig:
             self.peaks.note_person(forces)
             self._stop_if_unsafe(self.safety.check(0.0, forces), 0.0, forces)
         self.pipeline.tare(np.array(readings))
+        self._tared = True
         self.last_sample = None
 
     def restart_window(self) -> None:
@@ -325,8 +334,13 @@ class DressingRig:
         sample = self.pipeline.update(self.reading(self.active))
         forces = self.person_forces()
         tier = self.safety.check(sample.F, forces)
-        self.peaks.wrist_windowed = max(self.peaks.wrist_windowed, abs(sample.F))
-        self.peaks.wrist_combined = max(self.peaks.wrist_combined, sample.f)
+        peaks = self.peaks
+        if self._tared:
+            peaks.wrist_windowed = max(peaks.wrist_windowed, abs(sample.F))
+            peaks.wrist_combined = max(peaks.wrist_combined, sample.f)
+        else:
+            raw = float(np.linalg.norm(sample.reading))
+            peaks.wrist_before_tare = max(peaks.wrist_before_tare, raw)
         self.peaks.note_person(forces)
         self.ticks += 1
         self.last_sample = sample
@@ -363,6 +377,7 @@ class DressingRig:
     def set_active(self, side: str) -> None:
         """Make ``side`` the dressing gripper; the other one now follows it."""
         self.active = side
+        self._tared = False
         self._anchor = {k: v.copy() for k, v in self.targets.items()}
         self._square = None
 

@@ -222,7 +222,9 @@ class ArmRecord:
     executed: list[list[list[float]]]
     jacket_on: dict[str, Any]
     peak_wrist_windowed: float
+    """Largest windowed wrist force |F| after the arm's tare (N)."""
     peak_wrist_combined: float
+    """Largest tared wrist force |g| after the arm's tare (N)."""
     peak_person: dict[str, float]
     peak_person_sustained: dict[str, float]
     perceived: dict[str, list[float] | None]
@@ -232,6 +234,8 @@ class ArmRecord:
     changes: list[float] = field(default_factory=list)
     """Per resistance the probe returned: the windowed change F it was detected on (N);
     negative when the force fell."""
+    peak_wrist_before_tare: float = 0.0
+    """Largest raw wrist reading before the tare, the approach and static load in it (N)."""
 
     def to_dict(self) -> dict[str, Any]:
         res = self.result
@@ -257,6 +261,7 @@ class ArmRecord:
             "jacket_on": self.jacket_on,
             "peak_wrist_windowed": self.peak_wrist_windowed,
             "peak_wrist_combined": self.peak_wrist_combined,
+            "peak_wrist_before_tare": self.peak_wrist_before_tare,
             "peak_person": self.peak_person,
             "peak_person_sustained": self.peak_person_sustained,
             "perceived": self.perceived,
@@ -550,6 +555,7 @@ def _dress_arm(
         plan.perceived,
         sources,
         changes,
+        rig.peaks.wrist_before_tare,
     )
 
 
