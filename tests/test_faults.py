@@ -6,6 +6,7 @@ import dataclasses
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from record_checks import check_record
 
@@ -14,6 +15,7 @@ from dressing_sim.dressing.faults import FaultConfig
 from dressing_sim.dressing.trial import TrialConfig, run_trial
 from dressing_sim.errors import ConfigError, InvalidName
 from dressing_sim.record.sink import NullSink
+from dressing_sim.scene.compose import SceneOptions, build_scene
 from dressing_sim.users import builtin_user
 
 BASE = TrialConfig(jacket="coarse", perception="truth", t_max=1, settle=0.3)
@@ -53,7 +55,13 @@ def test_stiff_cloth_diverges_and_names_the_cloth() -> None:
 
 def test_arm_jerk_is_caught_or_stays_safe() -> None:
     fault = FaultConfig(kind="arm_jerk", at=3.0, magnitude=5.0)
-    rec = run_trial(builtin_user("user2"), dataclasses.replace(BASE, fault=fault))
+    profile = builtin_user("user2")
+    scene = build_scene(profile.body, SceneOptions(jacket=BASE.jacket))
+    gains = scene.model.actuator_gainprm.copy(), scene.model.actuator_biasprm.copy()
+    rec = run_trial(profile, dataclasses.replace(BASE, fault=fault), scene=scene)
+    # The fault stiffened the person's arm; the scene it was given is handed back as it came.
+    assert np.array_equal(scene.model.actuator_gainprm, gains[0])
+    assert np.array_equal(scene.model.actuator_biasprm, gains[1])
     arm = _arm(rec)
     # Either the monitor stops the motion, or nothing on the person exceeds the abort tier.
     if arm["termination"] != "safety_abort":
@@ -77,9 +85,6 @@ def test_fault_config_errors() -> None:
 
 @pytest.mark.parametrize("seed", [11, 12, 13])
 def test_random_users_stay_finite_in_range_and_safe(seed: int) -> None:
-    import numpy as np
-
-    from dressing_sim.scene.compose import SceneOptions, build_scene
     from dressing_sim.sensing.safety import ISO_QUASI_STATIC, region_of
     from dressing_sim.users import random_user
 

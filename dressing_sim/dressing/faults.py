@@ -16,7 +16,7 @@ The trial records what happened (``unstable``, ``safety_abort``...) and the expe
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -58,6 +58,17 @@ class FaultInjector:
         self.fault = fault
         self.fired = False
         self._until: float | None = None
+        self._saved: list[tuple[np.ndarray, Any, np.ndarray]] = []
+
+    def _change(self, array: np.ndarray, index: Any, factor: float) -> None:
+        self._saved.append((array, index, array[index].copy()))
+        array[index] *= factor
+
+    def undo(self) -> None:
+        """Put back the model parameters the fault changed (the scene may be used again)."""
+        for array, index, values in reversed(self._saved):
+            array[index] = values
+        self._saved.clear()
 
     def __call__(self, rig: DressingRig) -> None:
         f = self.fault
@@ -82,8 +93,8 @@ class FaultInjector:
             side = rig.person.side
             acts = h.actuator_ids(m, side)
             flex = acts[0]  # shoulder_flex comes first in ARM_JOINTS
-            m.actuator_gainprm[acts, 0] *= f.magnitude
-            m.actuator_biasprm[acts, 1] *= f.magnitude
+            self._change(m.actuator_gainprm, (acts, 0), f.magnitude)
+            self._change(m.actuator_biasprm, (acts, 1), f.magnitude)
             d.ctrl[flex] = rig.scene.body.shoulder_flex_range[1]
             rig.person.following = False
         elif f.kind == "cloth_stiffness":
@@ -92,4 +103,4 @@ class FaultInjector:
                 raise ConfigError(
                     "fault.kind", "cloth_stiffness needs the edge cloth's fold springs"
                 )
-            m.flex_edgestiffness[fold] *= f.magnitude
+            self._change(m.flex_edgestiffness, fold, f.magnitude)

@@ -326,33 +326,36 @@ def run_trial(
     plans: dict[str, ArmPlan] = perception.plans
     if config.w0_offset > 0.0:
         plans = {k: _perturbed(v, config.w0_offset) for k, v in plans.items()}
-    rig.fault = FaultInjector(config.fault)
+    fault = rig.fault = FaultInjector(config.fault)
     if not isinstance(sink, NullSink):
         sink.log_model(scene.model)
     arms: list[ArmRecord] = []
     stopped: str | None = None
-    for side in SIDES:
-        plan = plans[side]
-        truth = ground_truth_path(
-            profile, side, plan.start_pose, grip_offset=offset, kinematics=kin
-        )
-        if stopped is not None:
-            arms.append(_skipped(side, plan, truth, f"not attempted: {stopped}"))
-            continue
-        blocked = plan.blocked or _out_of_jacket_reach(rig, side, plan, config)
-        if blocked is not None:
-            sink.set_context(side=side)
-            sink.log_path("truth", truth)
-            sink.log_path("initial", plan.initial_path)
-            sink.log_text(f"{side} arm unreachable: {blocked}", level="WARN")
-            arms.append(_skipped(side, plan, truth, blocked, termination="unreachable"))
-            stopped = "unreachable"
-            continue
-        arm = _dress_arm(rig, person, side, plan, truth, config, sink)
-        arms.append(arm)
-        if arm.termination not in ("converged", "t_max"):
-            stopped = arm.termination
-    ends = {a.side: jacket_on(scene, a.side) for a in arms}
+    try:
+        for side in SIDES:
+            plan = plans[side]
+            truth = ground_truth_path(
+                profile, side, plan.start_pose, grip_offset=offset, kinematics=kin
+            )
+            if stopped is not None:
+                arms.append(_skipped(side, plan, truth, f"not attempted: {stopped}"))
+                continue
+            blocked = plan.blocked or _out_of_jacket_reach(rig, side, plan, config)
+            if blocked is not None:
+                sink.set_context(side=side)
+                sink.log_path("truth", truth)
+                sink.log_path("initial", plan.initial_path)
+                sink.log_text(f"{side} arm unreachable: {blocked}", level="WARN")
+                arms.append(_skipped(side, plan, truth, blocked, termination="unreachable"))
+                stopped = "unreachable"
+                continue
+            arm = _dress_arm(rig, person, side, plan, truth, config, sink)
+            arms.append(arm)
+            if arm.termination not in ("converged", "t_max"):
+                stopped = arm.termination
+        ends = {a.side: jacket_on(scene, a.side) for a in arms}
+    finally:
+        fault.undo()  # a scene passed in is left as it came
     terminations = [a.termination for a in arms]
     ok = all(t in ("converged", "t_max") for t in terminations)
     success = ok and all(e["on"] for e in ends.values())
