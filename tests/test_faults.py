@@ -42,7 +42,10 @@ def test_force_spike_aborts_and_backs_off() -> None:
     arm = _arm(rec)
     assert arm["termination"] == "safety_abort"
     assert "windowed wrist force" in arm["message"]
-    assert arm["peak_wrist_windowed"] > BASE.safety.abort
+    # At 0.5 s the arm is still approaching, before its tare: the monitor stops it on the
+    # untared reading, and the record keeps the spike as the before-tare peak.
+    assert arm["peak_wrist_before_tare"] > BASE.safety.abort
+    assert arm["peak_wrist_windowed"] == 0.0
 
 
 def test_stiff_cloth_diverges_and_names_the_cloth() -> None:
