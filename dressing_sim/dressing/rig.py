@@ -108,7 +108,7 @@ class Peaks:
     samples (0.15 s at the defaults, the wrist detector's window): the safety tiers are stated
     for windowed forces. Both count the back-off after an abort. The wrist peaks count only
     samples after the active gripper's tare: before it the reading still carries the static
-    load (about 7 N of jacket and gripper), or the other gripper's tare.
+    load (7-10 N of jacket and gripper), or the other gripper's tare.
     """
 
     window: int = 15
@@ -341,7 +341,7 @@ class DressingRig:
         else:
             raw = float(np.linalg.norm(sample.reading))
             peaks.wrist_before_tare = max(peaks.wrist_before_tare, raw)
-        self.peaks.note_person(forces)
+        peaks.note_person(forces)
         self.ticks += 1
         self.last_sample = sample
         self._log(sample, forces)
