@@ -18,8 +18,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from dressing_sim.dressing.experiment import TRIALS_FILE, read_trials
-from dressing_sim.errors import DatasetError
+from dressing_sim.dressing.experiment import read_run
+from dressing_sim.errors import DatasetError, DressingSimError
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -37,7 +37,7 @@ class ArmOutcome:
 def outcomes(*runs: Path) -> dict[tuple[str, int, str, str], ArmOutcome]:
     """Every arm of the runs by (user, seed, optimiser, side)."""
     out: dict[tuple[str, int, str, str], ArmOutcome] = {}
-    records = [(run, r) for run in runs for r in read_trials(run / TRIALS_FILE)]
+    records = [(run, r) for run in runs for r in read_run(run)]
     for run, record in records:
         ends: dict[str, Any] = record.get("jacket_on_end", {})
         for arm in record["arms"]:
@@ -89,7 +89,10 @@ def main() -> None:
     )
     parser.add_argument("--side", choices=("right", "left"), default="right")
     args = parser.parse_args()
-    a, b = outcomes(*args.a), outcomes(*args.against)
+    try:
+        a, b = outcomes(*args.a), outcomes(*args.against)
+    except DressingSimError as err:
+        parser.exit(2, f"error: {err}\n")
     print(f"{' + '.join(map(str, args.a))}: {counts(a, args.side)}")
     print(f"{' + '.join(map(str, args.against))}: {counts(b, args.side)}")
     paired = {k for k in a.keys() & b.keys() if k[3] == args.side}

@@ -13,8 +13,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from dressing_sim.dressing.experiment import TRIALS_FILE, read_trials
+from dressing_sim.dressing.experiment import read_run
 from dressing_sim.dressing.figures import plot_path_iterations
+from dressing_sim.errors import DressingSimError
 
 
 def main() -> None:
@@ -24,11 +25,11 @@ def main() -> None:
     parser.add_argument("--users", nargs="+", default=["user2", "user6"])
     parser.add_argument("--out", type=Path, default=Path("docs/fig3_paths.png"))
     args = parser.parse_args()
-    records = [
-        r
-        for r in read_trials(args.run / TRIALS_FILE)
-        if r["optimiser"] == args.optimiser and r["user"] in args.users
-    ]
+    try:
+        found = read_run(args.run)
+    except DressingSimError as err:
+        parser.exit(2, f"error: {err}\n")
+    records = [r for r in found if r["optimiser"] == args.optimiser and r["user"] in args.users]
     if not records:
         parser.error(f"no trials of {args.optimiser} for {', '.join(args.users)} in {args.run}")
     plot_path_iterations(records, args.out)

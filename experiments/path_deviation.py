@@ -25,7 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from dressing_sim.dressing.experiment import TRIALS_FILE, read_trials
+from dressing_sim._checks import real
+from dressing_sim.dressing.experiment import read_run
+from dressing_sim.errors import DressingSimError
 from dressing_sim.synthetic.geometry import distances_to_polyline, straight_line_plan
 
 
@@ -46,7 +48,7 @@ def deviations(
     """Per optimiser: (W0, final) mean deviation of every arm whose path changed; with
     ``show_arms`` each such arm is printed beside the paper's per-waypoint error."""
     out: dict[str, list[tuple[float, float]]] = defaultdict(list)
-    for record in read_trials(run / TRIALS_FILE):
+    for record in read_run(run):
         for arm in record["arms"]:
             initial = np.asarray(arm["initial_path"], dtype=float)
             final = np.asarray(arm["final_path"], dtype=float)
@@ -68,8 +70,10 @@ def deviations(
 def w0_by_user(run: Path, spacing: float) -> None:
     """Print, per user, W0's distance to the true path and vision's landmark errors (m)."""
     rows: dict[str, list[list[float]]] = defaultdict(list)
-    for record in read_trials(run / TRIALS_FILE):
-        arm = next(a for a in record["arms"] if a["side"] == "right")
+    for record in read_run(run):
+        arm = next((a for a in record["arms"] if a["side"] == "right"), None)
+        if arm is None:  # a trial that failed before dressing has no arms
+            continue
         truth = np.asarray(arm["truth"], dtype=float)
         w0 = np.asarray(arm["initial_path"], dtype=float)
         d = distances_to_polyline(sample_polyline(w0, spacing), truth)
@@ -92,21 +96,30 @@ def main() -> None:
     parser.add_argument("--arms", action="store_true", help="print every changed arm too")
     parser.add_argument("--w0", action="store_true", help="W0 against the truth, per user")
     args = parser.parse_args()
-    for run in args.runs:
-        if args.w0:
-            w0_by_user(run, args.spacing)
-            continue
-        per_rule = deviations(run, args.spacing, args.arms)
-        if not per_rule:
-            print(f"{run}: no path changed")
-            continue
-        for rule, pairs in sorted(per_rule.items()):
-            d = np.array(pairs)
-            closer = int((d[:, 1] < d[:, 0]).sum())
-            print(
-                f"{run} {rule}: {len(d)} paths changed, {closer} closer along their length; "
-                f"median mean deviation {np.median(d[:, 0]):.3f} -> {np.median(d[:, 1]):.3f} m"
-            )
+    try:
+        real("--spacing", args.spacing, 0.0, unit="m", lo_open=True)
+        for run in args.runs:
+            report(run, args.spacing, w0=args.w0, arms=args.arms)
+    except DressingSimError as err:
+        parser.exit(2, f"error: {err}\n")
+
+
+def report(run: Path, spacing: float, *, w0: bool, arms: bool) -> None:
+    """Print one run's figures: W0 per user with ``w0``, else the changed paths per rule."""
+    if w0:
+        w0_by_user(run, spacing)
+        return
+    per_rule = deviations(run, spacing, arms)
+    if not per_rule:
+        print(f"{run}: no path changed")
+        return
+    for rule, pairs in sorted(per_rule.items()):
+        d = np.array(pairs)
+        closer = int((d[:, 1] < d[:, 0]).sum())
+        print(
+            f"{run} {rule}: {len(d)} paths changed, {closer} closer along their length; "
+            f"median mean deviation {np.median(d[:, 0]):.3f} -> {np.median(d[:, 1]):.3f} m"
+        )
 
 
 if __name__ == "__main__":

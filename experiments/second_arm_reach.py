@@ -12,10 +12,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 
+from dressing_sim._checks import real
 from dressing_sim.dressing.reach import SCAN_JOINTS, ReachResult, second_arm_reach
 from dressing_sim.dressing.rig import RigConfig
 from dressing_sim.dressing.trial import grip_offset
+from dressing_sim.errors import ConfigError
 from dressing_sim.scene.compose import build_scene
 from dressing_sim.users import USER_NAMES, builtin_user
 
@@ -31,6 +34,11 @@ def main() -> None:
     parser.add_argument("--step", type=float, default=10.0, help="grid step (deg)")
     parser.add_argument("--users", nargs="+", default=list(USER_NAMES), choices=USER_NAMES)
     args = parser.parse_args()
+    try:
+        real("--step", args.step, 1.0, 30.0, "deg")  # second_arm_reach's range, checked first
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)
     tether = RigConfig().tether
     offset = grip_offset(build_scene())  # the jacket's geometry does not depend on the body
     print(f"rig.tether = {tether:.2f} m; grip offset = {offset.round(3).tolist()} m\n")

@@ -193,6 +193,8 @@ def summarise(folders: list[Path]) -> str:
 def ranges(folders: list[Path], user: str) -> str:
     """Per varying start feature, its range over the poses that resisted and those that did not."""
     ran = _dressed([r for r in read_sweeps(folders) if r["user"] == user])
+    if not ran:
+        raise ConfigError("--ranges", f"no dressed pose of {user} in these sweeps")
     names, x = _features(ran)
     hit = np.array([r["resisted"] for r in ran])
     lines = [
@@ -312,14 +314,14 @@ def main() -> None:
             )
             raise SystemExit(2)
         print(summarise(args.summary))
-        if args.ranges:
-            print(ranges(args.summary, args.ranges))
-        if args.central:
-            try:
+        try:
+            if args.ranges:
+                print(ranges(args.summary, args.ranges))
+            if args.central:
                 print(central(args.summary, args.central))
-            except ConfigError as err:
-                print(f"error: {err}", file=sys.stderr)
-                raise SystemExit(2) from None
+        except ConfigError as err:
+            print(f"error: {err}", file=sys.stderr)
+            raise SystemExit(2) from None
         if args.against:
             changed = flips(args.summary, args.against)
             print(

@@ -22,7 +22,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from dressing_sim.dressing.experiment import TRIALS_FILE, read_trials
+from dressing_sim.dressing.experiment import read_run
+from dressing_sim.errors import DressingSimError
 from dressing_sim.synthetic.geometry import Polyline
 
 
@@ -45,7 +46,7 @@ class Update(NamedTuple):
 def updates(run: Path) -> list[Update]:
     """Every update of every arm in ``run``; a zero step or a point on the true path is skipped."""
     out = []
-    for record in read_trials(run / TRIALS_FILE):
+    for record in read_run(run):
         for arm in record["arms"]:
             truth = Polyline(np.asarray(arm["truth"], dtype=float))
             changes = arm.get("resistance_changes") or [None] * len(arm["detections"])
@@ -98,7 +99,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", type=Path, nargs="+", help="dress or experiment output folders")
     for run in parser.parse_args().runs:
-        got = updates(run)
+        try:
+            got = updates(run)
+        except DressingSimError as err:
+            parser.exit(2, f"error: {err}\n")
         if not got:
             print(f"{run}: no updates")
             continue

@@ -26,7 +26,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from dressing_sim.dressing.experiment import run_trials, save_config
+from dressing_sim.dressing.experiment import check_run, run_trials, save_config
 from dressing_sim.dressing.rig import RigConfig
 from dressing_sim.dressing.trial import TrialConfig
 from dressing_sim.errors import ConfigError, InvalidName
@@ -77,6 +77,7 @@ def main() -> None:
             compose.SceneOptions(jacket=config.jacket).jacket_options(), **jacket
         )
         profiles = [builtin_user(u) for u in args.users]
+        check_run(args.trials, 1, recording=False)
         out = ensure_dir(args.out)
     except ConfigError as err:
         print(f"error: {err}", file=sys.stderr)

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
 from types import ModuleType
 
 import numpy as np
 import pytest
 from experiment_scripts import load_experiment
+
+from dressing_sim.errors import DatasetError
 
 
 @pytest.fixture(scope="module")
@@ -44,3 +48,16 @@ def test_waypoints_on_the_truth_do_not_make_the_path_true(dev: ModuleType) -> No
     path = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 0.0]])
     assert np.allclose(dev.distances_to_polyline(path, truth), 0.0)
     assert dev.mean_deviation(path, truth, 0.001) == pytest.approx(0.25, abs=1e-3)
+
+
+def test_a_failed_trial_without_arms_is_skipped_and_a_missing_run_refused(
+    dev: ModuleType, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    truth = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]
+    arm = {"side": "right", "truth": truth, "initial_path": [[0.0, 0.1, 0.0], [1.0, 0.1, 0.0]]}
+    records = [{"user": "u", "arms": []}, {"user": "u", "arms": [arm]}]
+    (tmp_path / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    dev.w0_by_user(tmp_path, 0.01)
+    assert "u (1 arms): W0 from the true path 0.100 m on average" in capsys.readouterr().out
+    with pytest.raises(DatasetError, match=r"no trials\.jsonl"):
+        dev.w0_by_user(tmp_path / "mistyped", 0.01)

@@ -77,6 +77,18 @@ def read_trials(path: Path) -> list[dict[str, Any]]:
     return records
 
 
+def read_run(run: Path) -> list[dict[str, Any]]:
+    """The trial records of a ``dress`` or ``experiment`` output folder.
+
+    Raises:
+        DatasetError: the folder has no trials file (a mistyped folder is not an empty run).
+    """
+    path = Path(run) / TRIALS_FILE
+    if not path.is_file():
+        raise DatasetError(f"{run}: no {TRIALS_FILE} here (not a dress or experiment output)")
+    return read_trials(path)
+
+
 def _planned(
     profiles: Sequence[UserProfile], configs: Sequence[TrialConfig], trials: int
 ) -> dict[tuple[str, str, int], tuple[UserProfile, TrialConfig]]:
