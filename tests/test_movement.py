@@ -84,6 +84,16 @@ def test_json_round_trip(two: MovementSpace, tmp_path: Path) -> None:
         MovementSpace.load_json(bad)
     with pytest.raises(DatasetError):
         MovementSpace.load_json(tmp_path / "missing.json")
+    # Values log_density cannot use are refused on load, not when first used.
+    for field, value, needle in (
+        ("weights", [-0.5, 1.5], "weights must be >= 0"),
+        ("weights", [0.5, 0.6], "sum to 1"),
+        ("covariances", [[[-1.0, 0, 0], [0, 1, 0], [0, 0, 1]]] * 2, "positive definite"),
+    ):
+        data = two.to_dict()
+        data[field] = value
+        with pytest.raises(DatasetError, match=needle):
+            MovementSpace.from_dict(data)
 
 
 def test_log_density_matches_sklearn(two: MovementSpace) -> None:

@@ -7,6 +7,7 @@ import math
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -337,3 +338,19 @@ def test_pixel_features_equal_the_plain_formula(held_out) -> None:  # type: igno
     got = pixel_features(close, depth, rows, cols, u, v)
     assert np.any(got[:, :24] == 0.0) and np.any(np.abs(got[:, :24]) > 1.0)
     np.testing.assert_array_equal(got, _plain_features(close, depth, rows, cols, u, v))
+
+
+@pytest.mark.parametrize("content", ["garbage", "list", "empty-dict"])
+def test_a_damaged_forest_file_is_a_model_error(tmp_path: Path, content: str) -> None:
+    import joblib
+
+    from dressing_sim.vision.forest import BodyPartForest
+
+    path = tmp_path / "forest.joblib"
+    if content == "garbage":  # a copy cut short
+        joblib.dump({"config": {}, "seed": 0, "forest": list(range(1000))}, path)
+        path.write_bytes(path.read_bytes()[:200])
+    else:
+        joblib.dump([1, 2] if content == "list" else {}, path)
+    with pytest.raises(ModelError, match="delete it to retrain"):
+        BodyPartForest.load(path)

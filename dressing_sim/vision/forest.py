@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import pickle
 import sys
 import time
 from collections.abc import Sequence
@@ -272,8 +273,12 @@ class BodyPartForest:
         path = Path(path)
         try:
             payload: dict[str, Any] = joblib.load(path)
-        except (OSError, EOFError, ValueError) as err:
-            raise ModelError(f"cannot read the forest {path}: {err}") from None
+        except (OSError, EOFError, ValueError, pickle.UnpicklingError, AttributeError) as err:
+            raise ModelError(
+                f"cannot read the forest {path}: {err}; delete it to retrain"
+            ) from None
+        if not isinstance(payload, dict) or not {"config", "seed", "forest"} <= payload.keys():
+            raise ModelError(f"{path} is not a forest written by save(); delete it to retrain")
         if payload.get("sklearn_version") != sklearn.__version__:
             raise ModelError(
                 f"forest {path} was written by scikit-learn {payload.get('sklearn_version')}, "

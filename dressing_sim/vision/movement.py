@@ -102,6 +102,14 @@ class MovementSpace:
             )
         if not all(np.all(np.isfinite(a)) for a in (weights, means, covs)):
             raise DatasetError("movement space: non-finite parameters")
+        if np.any(weights < 0.0) or abs(float(weights.sum()) - 1.0) > 1e-6:
+            raise DatasetError(f"movement space: weights must be >= 0 and sum to 1; got {weights}")
+        for c in covs:
+            # What log_density factorises: symmetric and positive definite.
+            if not np.allclose(c, c.T) or np.any(np.linalg.eigvalsh(c) <= 0.0):
+                raise DatasetError(
+                    "movement space: a covariance is not symmetric positive definite"
+                )
         return cls(weights, means, covs, bic, n_points, seed)
 
     def save_json(self, path: str | os.PathLike[str]) -> None:
