@@ -394,6 +394,21 @@ def test_from_stature_validates() -> None:
         HumanBody.default().x = 1.0  # type: ignore[misc]
 
 
+def test_seat_height_moves_the_shoulders() -> None:
+    # assets/human/README.md: shoulder height = seat + 0.315 H.
+    low = HumanBody.from_stature(1.57, 70.0, seat_height=0.42)
+    assert low.shoulder_height == pytest.approx(0.42 + 0.315 * 1.57, abs=1e-12)
+    high = HumanBody.from_stature(1.57, 70.0, seat_height=0.48)
+    assert high.shoulder_height - low.shoulder_height == pytest.approx(0.06, abs=1e-12)
+    assert HumanBody.from_stature(1.57, 70.0).shoulder_height == pytest.approx(0.45 + 0.315 * 1.57)
+    # A given shoulder height wins over the rule.
+    pinned = HumanBody.from_stature(1.57, 70.0, seat_height=0.42, shoulder_height=0.95)
+    assert pinned.shoulder_height == 0.95
+    with pytest.raises(ConfigError) as err:
+        HumanBody.from_stature(1.57, 70.0, seat_height="low")
+    assert err.value.field == "seat_height"
+
+
 def _rest_box_on(
     body: HumanBody, point: np.ndarray
 ) -> tuple[mujoco.MjModel, mujoco.MjData, set[str]]:

@@ -104,6 +104,12 @@ def test_dict_round_trip_keeps_overrides() -> None:
     assert "upper_arm_length" not in d["body"]  # derived from stature: not written
     assert UserProfile.from_dict(d) == p
     assert math.isclose(p.body.shoulder_flex_range[0], math.radians(-35.0))
+    # A seat other than 0.45 m moves the shoulders by the rule, so they are not written;
+    # user6's are pinned (the height its results were measured with), so they are.
+    random = next(random_user(s) for s in range(20) if random_user(s).body.seat_height != 0.45)
+    assert "shoulder_height" not in random.to_dict()["body"]
+    assert UserProfile.from_dict(random.to_dict()) == random
+    assert builtin_user("user6").to_dict()["body"]["shoulder_height"] == 0.94455
 
 
 # --- built-in users ------------------------------------------------------------------------

@@ -280,6 +280,12 @@ class HumanBody:
         unknown = sorted(set(overrides) - set(values))
         if unknown:
             raise InvalidName("overrides", unknown[0], sorted(values))
+        if "seat_height" in overrides and "shoulder_height" not in overrides:
+            # A lower seat lowers the shoulders; the trunk above the seat keeps its length.
+            (meta,) = (f.metadata for f in dataclasses.fields(cls) if f.name == "seat_height")
+            lo, hi = meta["bounds"]
+            seat = real("seat_height", overrides["seat_height"], lo, hi, "m")
+            values["shoulder_height"] = seat + 0.315 * stature
         values.update(overrides)
         return cls(**values)
 

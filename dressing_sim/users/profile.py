@@ -193,7 +193,7 @@ def _ordered(mapping: Mapping[str, Any]) -> list[tuple[str, Any]]:
 
 
 def _body_to_dict(body: HumanBody, mass: float) -> dict[str, Any]:
-    scaled = HumanBody.from_stature(body.stature, mass)
+    scaled = HumanBody.from_stature(body.stature, mass, seat_height=body.seat_height)
     out: dict[str, Any] = {"stature": body.stature, "mass": mass}
     for name in _BODY_FIELDS:
         value = getattr(body, name)
