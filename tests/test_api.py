@@ -67,7 +67,7 @@ def test_the_readme_example_runs_and_prints_what_it_says() -> None:
     right = record["arms"][0]
     assert right["side"] == "right"
     assert right["termination"] in ("converged", "t_max")
-    # W0 8 cm below user6's arm resists (as the calibration curve says), so the first
+    # W0 10 cm below user6's arm resists (as the calibration curve says), so the first
     # iteration has a detection above tau_f and the energy is the sum of the detections.
     assert right["energies"][0] > 5.0
     first = [d["magnitude"] for d in right["detections"] if d["iteration"] == 1]

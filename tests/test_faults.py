@@ -108,14 +108,16 @@ def test_random_users_stay_finite_in_range_and_safe(seed: int) -> None:
 
 
 def test_an_abort_after_a_detection_keeps_the_detection() -> None:
-    # user6 from 8 cm below its arm (seed 0, Adam) meets its first resistance at 12.3 s of
-    # simulated time; the push comes after it, in iteration 1.
+    # user6 from 10 cm below its arm (seed 0, Adam) first reads above tau_f about 10.1 s into
+    # the trial and meets five resistances in iteration 1 (27 N); the push comes after the
+    # first. (From 8 cm the first resistance, near 5 N, is met on one kind of machine and
+    # not on another.)
     config = TrialConfig(
         jacket="coarse",
         perception="truth",
         t_max=1,
-        w0_offset=0.08,
-        fault=FaultConfig(kind="force_spike", at=13.0, magnitude=120.0),
+        w0_offset=0.10,
+        fault=FaultConfig(kind="force_spike", at=10.6, magnitude=120.0),
     )
 
     class Detections(NullSink):
@@ -135,10 +137,11 @@ def test_an_abort_after_a_detection_keeps_the_detection() -> None:
     arm = _arm(rec)
     assert arm["termination"] == "safety_abort"
     assert arm["iterations"] == 0 and arm["energies"] == []
-    assert [d["iteration"] for d in arm["detections"]] == [1]
-    assert check_record(rec, config) == 1
-    assert len(arm["resistance_sources"]) == len(arm["detections"])
-    # A growing force: the cloth pressing as the path runs below the arm.
-    assert arm["resistance_changes"] == [arm["detections"][0]["magnitude"]]
-    # The recording shows it too, at the iteration it belongs to.
-    assert sink.logged == [(1, arm["detections"][0]["magnitude"])]
+    kept = arm["detections"]
+    assert kept and {d["iteration"] for d in kept} == {1}
+    assert check_record(rec, config) == len(kept)
+    assert len(arm["resistance_sources"]) == len(arm["resistance_changes"]) == len(kept)
+    # The first is a growing force: the cloth pressing as the path runs below the arm.
+    assert arm["resistance_changes"][0] == kept[0]["magnitude"] > 0
+    # The recording shows them too, at the iteration they belong to.
+    assert sink.logged == [(1, d["magnitude"]) for d in kept]
