@@ -317,6 +317,9 @@ def test_build_into_degree_spec_and_twice() -> None:
     b = build_human(spec, dataclasses.replace(HumanBody.default(), y=1.0), name="other")
     with pytest.raises(ModelError):
         build_human(spec, HumanBody.default())
+    # "" and "human" name the same default class, so the second is refused as a reuse.
+    with pytest.raises(ModelError):
+        build_human(spec, HumanBody.default(), name="")
     model = spec.compile()
     j = model.joint(a.full("right_elbow_flex")).id
     np.testing.assert_allclose(model.jnt_range[j], HumanBody.default().elbow_flex_range)

@@ -188,6 +188,9 @@ def test_compiled_flex_matches_layout(built: tuple[JacketLayout, mujoco.MjModel]
     tri = model.flex_elem[: 3 * len(layout.triangles)].reshape(-1, 3)
     np.testing.assert_array_equal(tri, layout.triangles)
     assert layout.body_name_pattern.format(7) == layout.body_name(7) == "jacket_7"
+    with pytest.raises(ConfigError) as err:
+        layout.body_name(len(layout.rest_positions))
+    assert err.value.field == "index"
     assert model.eq_type[0] == mujoco.mjtEq.mjEQ_FLEX  # inextensible edges ("edge" model)
     assert model.eq_solref[0, 0] == pytest.approx(layout.options.edge_timeconst)
     fold = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, f"{layout.name}_fold")
@@ -414,9 +417,10 @@ def test_bad_option_names_the_field(field: str, value: float) -> None:
 
 
 @pytest.mark.parametrize("field", ["resolution", "cloth_model"])
-def test_bad_enumeration_lists_valid_values(field: str) -> None:
+@pytest.mark.parametrize("value", ["fine", ["coarse"]])
+def test_bad_enumeration_lists_valid_values(field: str, value: object) -> None:
     with pytest.raises(InvalidName) as err:
-        JacketOptions(**{field: "fine"})  # type: ignore[arg-type]
+        JacketOptions(**{field: value})  # type: ignore[arg-type]
     assert err.value.field == field
     assert len(err.value.valid) == 2
 

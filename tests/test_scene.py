@@ -144,3 +144,21 @@ def test_bad_scene_options_name_the_field() -> None:
     with pytest.raises(ConfigError) as err:
         SceneOptions(timestep=0.05)
     assert err.value.field == "timestep"
+    # The edge cloth's constraints need a time constant (4 ms) of two timesteps: refused here,
+    # naming the field the caller set, not later as the jacket's edge_timeconst.
+    with pytest.raises(ConfigError, match=r"\[0\.00025, 0\.002\]") as err:
+        SceneOptions(timestep=0.003)
+    assert err.value.field == "timestep"
+    SceneOptions(timestep=0.003, cloth="elastic").jacket_options()
+    for timestep in (2.5e-4, 0.002):
+        SceneOptions(timestep=timestep).jacket_options()
+
+
+def test_scene_helpers_refuse_bad_arguments(coarse: DressingScene) -> None:
+    with pytest.raises(InvalidName, match="right, left"):
+        coarse.wrist_force_world("middle")
+    with pytest.raises(InvalidName, match="right, left"):
+        coarse.below_sensor_mass("middle")
+    with pytest.raises(ConfigError) as err:
+        coarse.run_for(float("nan"))
+    assert err.value.field == "seconds"

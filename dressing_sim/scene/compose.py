@@ -14,6 +14,7 @@ grippers hold it by constraints rather than by friction between fingers and clot
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
@@ -64,7 +65,11 @@ class SceneOptions:
             raise InvalidName("jacket", self.jacket, JACKET_RESOLUTIONS)
         if self.cloth not in CLOTH_MODELS:
             raise InvalidName("cloth", self.cloth, CLOTH_MODELS)
-        real("timestep", self.timestep, 1e-4, 0.005, "s")
+        # The jacket's own bounds: its range, and for the edge cloth a constraint time
+        # constant of at least two timesteps.
+        jacket = JacketOptions(cloth_model=self.cloth)
+        hi = 0.5 * jacket.edge_timeconst if self.cloth == "edge" else 4e-3
+        real("timestep", self.timestep, 2.5e-4, hi, "s")
         real("hold_above_shoulder", self.hold_above_shoulder, -0.3, 0.5, "m")
         real("hold_behind_back", self.hold_behind_back, 0.05, 0.8, "m")
         real("camera_height", self.camera_height, 1.5, 4.0, "m")
@@ -116,18 +121,19 @@ class DressingScene:
 
     def run_for(self, seconds: float) -> None:
         """Advance the physics by ``seconds`` of simulated time."""
+        real("seconds", seconds, 0.0, math.inf, "s")
         for _ in range(round(seconds / self.model.opt.timestep)):
             mujoco.mj_step(self.model, self.data)
 
     def wrist_force_world(self, side: str) -> np.ndarray:
         """The wrist force sensor reading rotated into the world frame (N)."""
-        reading = self.physics.named.data.sensordata[self.handles.wrist_force[side]]
+        reading = self.physics.named.data.sensordata[self.handles.wrist_force[_side(side)]]
         xmat = self.physics.named.data.site_xmat[self.handles.ft_site[side]].reshape(3, 3)
         return xmat @ reading
 
     def below_sensor_mass(self, side: str) -> float:
         """Mass of the robot bodies below a wrist sensor (hand and gripper), kg."""
-        hand = self.model.body(f"robot/{side}_hand").id
+        hand = self.model.body(f"robot/{_side(side)}_hand").id
         return float(self.model.body_subtreemass[hand])
 
 
@@ -209,7 +215,7 @@ def build_scene(
     robot_data.qpos[:] = pose.qpos
     mujoco.mj_forward(robot_model, robot_data)
     grips: dict[str, list[str]] = {}
-    tc = 2.0 * options.timestep
+    tc = 2.0 * jopts.timestep
     for side, patch in (("right", layout.right_patch), ("left", layout.left_patch)):
         gid = robot_model.body(f"{side}_gripper").id
         g_pos, g_mat = robot_data.xpos[gid], robot_data.xmat[gid].reshape(3, 3)
@@ -238,7 +244,8 @@ def build_scene(
     except ValueError as err:
         raise ModelError(f"the dressing scene does not compile: {err}") from None
 
-    # The holding state: robot joints from IK, grippers closed, person at rest.
+    # The holding state: robot joints from IK, person at rest. The fingers start at home's
+    # open width and their ctrl 0 closes them, before the first tare.
     data = mujoco.MjData(model)
     robot_joint_names = [robot_model.joint(i).name for i in range(robot_model.njnt)]
     for name, q in zip(robot_joint_names, pose.qpos, strict=True):
@@ -275,9 +282,27 @@ def _handles(
         jacket=layout,
         grip_equalities=grips,
     )
-    for side in SIDES:  # fail here, not later, if an asset renamed something
-        model.site(handles.endpoint_site[side])
-        model.sensor(handles.wrist_force[side])
-        for name in handles.arm_actuators[side]:
-            model.actuator(name)
+    # Fail here, not later, if an asset renamed something.
+    for side in SIDES:
+        lookups: list[tuple[Callable[[str], object], str]] = [
+            (model.site, handles.endpoint_site[side]),
+            (model.site, handles.ft_site[side]),
+            (model.sensor, handles.wrist_force[side]),
+            (model.sensor, handles.wrist_torque[side]),
+            (model.body, handles.gripper_body[side]),
+            (model.actuator, handles.gripper_actuator[side]),
+        ]
+        lookups += [(model.actuator, name) for name in handles.arm_actuators[side]]
+        lookups += [(model.joint, name) for name in handles.arm_joints[side]]
+        for find, name in lookups:
+            try:
+                find(name)
+            except KeyError:
+                raise ModelError(f"the scene has no {name!r} (a renamed asset?)") from None
     return handles
+
+
+def _side(side: str) -> str:
+    if side not in SIDES:
+        raise InvalidName("side", side, SIDES)
+    return side

@@ -468,7 +468,12 @@ def _check_side(side: str) -> str:
 
 
 def _check_prefix_free(spec: mujoco.MjSpec, prefix: str) -> None:
-    if spec.body(prefix + "base") is not None or spec.find_default(prefix + "skin") is not None:
+    taken = (
+        spec.body(prefix + "base") is not None
+        or spec.find_default(prefix + "skin") is not None
+        or spec.find_default(prefix.rstrip("/") or "human") is not None  # "" and "human" share it
+    )
+    if taken:
         raise ModelError(f"the spec already holds a person named {prefix!r}; pick another name")
 
 
@@ -569,7 +574,8 @@ def _add_static_parts(
     parts["head"].append("head")
     # Legs (thigh forward, shank down, foot forward), inside the torso's width so the hanging
     # arms clear them; lengths are Winter's fractions of stature.
-    # 0.075 m for the default 0.22 m deep torso; two thighs side by side fit in torso_width.
+    # Two thighs side by side fit in torso_width (0.067 m for the default body, which the
+    # width limits; the depth would allow 0.075 m).
     r_thigh = min(0.34 * body.torso_depth, body.torso_width / 4.0)
     r_shank, r_foot = 0.7 * r_thigh, 0.45 * r_thigh
     hip_y = body.torso_width / 2.0 - r_thigh

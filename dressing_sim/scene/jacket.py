@@ -109,9 +109,9 @@ class JacketOptions:
     """Constraint solver tolerance set by :func:`configure_physics` (dimensionless); 1e-12-1e-3."""
 
     def __post_init__(self) -> None:
-        if self.resolution not in RESOLUTIONS:
+        if not isinstance(self.resolution, str) or self.resolution not in RESOLUTIONS:
             raise InvalidName("resolution", self.resolution, RESOLUTIONS)
-        if self.cloth_model not in CLOTH_MODELS:
+        if not isinstance(self.cloth_model, str) or self.cloth_model not in CLOTH_MODELS:
             raise InvalidName("cloth_model", self.cloth_model, CLOTH_MODELS)
         real("width", self.width, 0.6, 1.2, "m")
         real("height", self.height, 0.35, 0.8, "m")
@@ -479,7 +479,9 @@ class JacketLayout:
     def body_name(self, index: int) -> str:
         """Name of the body of vertex ``index``."""
         if not 0 <= index < len(self.rest_positions):
-            raise IndexError(f"vertex {index} out of range 0..{len(self.rest_positions) - 1}")
+            raise ConfigError(
+                "index", f"vertex {index} out of range 0..{len(self.rest_positions) - 1}"
+            )
         return f"{self.name}_{index}"
 
     def body_names(self) -> list[str]:
@@ -675,8 +677,7 @@ def attach_jacket(
     Returns the equality names, ``f"{name}_grip_{side}_{vertex}"``.
     """
     tc = 2.0 * layout.options.timestep if timeconst is None else timeconst
-    if not (math.isfinite(tc) and tc > 0):
-        raise ConfigError("timeconst", f"must be a positive time (s); got {timeconst!r}")
+    real("timeconst", tc, 0.0, math.inf, "s", lo_open=True)
     names = []
     for side, body, patch in (
         ("right", right_body, layout.right_patch),

@@ -17,8 +17,6 @@ BAXTER_XML = ASSETS / "baxter" / "baxter.xml"
 
 SIDES = ("right", "left")
 ARM_JOINTS = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
-NEUTRAL = (0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0)
-"""The SDK neutral pose [s0, s1, e0, e1, w0, w1, w2], the same for both arms (rad)."""
 
 # Gripper held pointing down with the fingers closing along world x, so they pinch a
 # sheet hanging in the y-z plane: columns are the gripper's x, y, z axes in the world.
@@ -57,9 +55,11 @@ def solve_arm_pose(
     """Joint angles putting each side's ``endpoint`` site at ``targets[side]`` (world, m).
 
     Differential IK with mink on the robot alone: one frame task per endpoint with the
-    orientation fixed, a light posture task towards the SDK neutral pose, joint-range and
-    velocity limits, integrated until both endpoints are within ``tolerance``. ``model`` is
-    the compiled robot-only model (compiled here when not given).
+    orientation fixed, a light posture task towards the ``home`` keyframe (the SDK neutral
+    pose), joint-range and velocity limits, integrated until both endpoints are within
+    ``tolerance`` (orientation within 10x it, rad) or ``iterations`` run out; the solution
+    carries both errors for the caller to check. ``model`` is the compiled robot-only model
+    (compiled here when not given).
     """
     for side in targets:
         if side not in SIDES:
