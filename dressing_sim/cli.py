@@ -719,11 +719,16 @@ class RegressUpdate:
     allow_boundary: bool = False
     """Write a baseline even when its nudged runs end differently (another iteration count
     or termination), which any other machine would fail."""
+    this_machine: bool = False
+    """Write this kind of machine's own goldens (under machines/), leaving the folder's files
+    as they are: for an unchanged tree that fails only on this kind of machine."""
 
     def run(self) -> int:
         from dressing_sim.regress import main_update
 
-        return main_update(self.baselines, self.jobs, self.names or None, self.allow_boundary)
+        return main_update(
+            self.baselines, self.jobs, self.names or None, self.allow_boundary, self.this_machine
+        )
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -9,14 +9,20 @@ stored beside it as the scale of trial-to-trial variation. ``check`` reruns ever
 baseline at its seed and compares, per arm: termination (equal), iteration count (equal), the
 energy curve (same length, every iteration within its band), the final path error and the
 peak windowed wrist force (bands). experiments/baselines/README.md says why.
+
+Rounding differs between kinds of machine, and contact-rich cloth amplifies it past the bands,
+so a kind of machine can keep goldens of its own (``update(this_machine=True)``, under
+``machines/<kind>/``); ``check`` uses them there and the folder's own files elsewhere.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import multiprocessing
 import os
+import re
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
@@ -35,6 +41,9 @@ FORMAT = "dressing_sim.baseline/1"
 COMMAND = "dressing-sim regress update"
 BASELINE_DIR = Path(__file__).resolve().parents[1] / "experiments" / "baselines"
 """experiments/baselines/ of the source tree this module belongs to."""
+MACHINES = "machines"
+"""Subfolder of a baseline folder with the goldens of other kinds of machine, one folder each
+(named by :func:`machine_folder`)."""
 
 T_MAX = 4
 """Iterations per arm in a baseline: enough for a curve, few enough for a fast check."""
@@ -346,11 +355,15 @@ def update(
     spread_seeds: Sequence[int] = SPREAD_SEEDS,
     names: Sequence[str] | None = None,
     allow_boundary: bool = False,
+    this_machine: bool = False,
 ) -> list[Path]:
     """Regenerate the baseline files: one JSON per baseline, written atomically.
 
     Runs every baseline at its seed and under each perturbation (``jobs`` processes; 0: one
-    per core) and returns the paths written.
+    per core) and returns the paths written. The goldens other kinds of machine keep for these
+    baselines are deleted: they were made with the physics this call replaces. With
+    ``this_machine`` (for an unchanged tree that fails only on this kind of machine) the files
+    go to this machine's folder under ``machines/`` instead, and nothing else is touched.
 
     Raises:
         BaselineOnBoundary: some baselines sit on a decision boundary (see
@@ -358,7 +371,15 @@ def update(
             were, unless ``allow_boundary``.
     """
     chosen = _select(names, baselines_in(out_dir))
-    return _generate(chosen, out_dir, jobs, spread_seeds, allow_boundary)
+    if this_machine:
+        where = Path(out_dir) / MACHINES / machine_folder(machine())
+        return _generate(chosen, where, jobs, spread_seeds, allow_boundary)
+    paths = _generate(chosen, out_dir, jobs, spread_seeds, allow_boundary)
+    for path in paths:
+        for stale in sorted((Path(out_dir) / MACHINES).glob(f"*/{path.name}")):
+            stale.unlink()
+            print(f"deleted {stale}: another machine's golden of the physics just replaced")
+    return paths
 
 
 def boundary_reasons(doc: dict[str, Any]) -> list[str]:
@@ -462,6 +483,11 @@ def add(
 
 
 def _bad(path: Path, what: str) -> DatasetError:
+    if Path(path).parent.parent.name == MACHINES:
+        return DatasetError(
+            f"{path}: {what} (one kind of machine's golden: delete it, or regenerate it on "
+            f"that machine with `{COMMAND} --this-machine`)"
+        )
     if Path(path).stem in BASELINE_NAMES:
         return DatasetError(f"{path}: {what} (regenerate the baselines with `{COMMAND}`)")
     # An added baseline's definition is its file, so `update` cannot rebuild a broken one.
@@ -532,13 +558,29 @@ def load_baselines(
             f"{baseline_dir}: baseline folder not found (create it with `{COMMAND}`)"
         )
     docs = {}
+    here = machine()
+    own = baseline_dir / MACHINES / machine_folder(here)
     for b in _select(names, baselines_in(baseline_dir) if available is None else available):
-        path = baseline_dir / f"{b.name}.json"
+        path = own / f"{b.name}.json"
+        if not path.is_file():
+            path = baseline_dir / f"{b.name}.json"
         doc = load_baseline(path)
         if doc["name"] != b.name:
             raise _bad(path, f"name is {doc['name']!r}, expected {b.name!r}")
+        if path.parent == own:
+            if _kind(doc.get("machine") or {}) != _kind(here):
+                raise _bad(path, "it was made on another kind of machine than its folder names")
+            doc["source"] = f"{MACHINES}/{own.name}/{path.name}"
         docs[b.name] = doc
     return docs
+
+
+def machine_folder(m: dict[str, Any]) -> str:
+    """The folder name of a kind of machine under ``machines/``: its CPU's name, readable,
+    and a hash of everything :func:`_kind` compares (CPU, SIMD extensions, BLAS kernels)."""
+    cpu = re.sub(r"[^a-z0-9]+", "-", str(m.get("cpu", "unknown")).lower()).strip("-")[:40]
+    digest = hashlib.sha256(json.dumps(_kind(m)).encode()).hexdigest()[:8]
+    return f"{cpu or 'unknown'}-{digest}"
 
 
 # -------------------------------------------------------------------------------- comparing
@@ -650,8 +692,11 @@ def version_notes(docs: dict[str, dict[str, Any]]) -> list[str]:
             notes.append(
                 f"note: {name} was made on another machine ({_machine_text(there)}; this one: "
                 f"{_machine_text(here)}); its bands cover a run's last digits, not a change of "
-                "machine (experiments/baselines/README.md)"
+                "machine (experiments/baselines/README.md). If only such rows fail on an "
+                f"unchanged tree, `{COMMAND} --this-machine` gives this kind of machine its own"
             )
+        elif "source" in doc:
+            notes.append(f"note: {name}: this kind of machine's own golden ({doc['source']})")
     return notes
 
 
@@ -832,11 +877,16 @@ def main_update(
     jobs: int = 0,
     names: Sequence[str] | None = None,
     allow_boundary: bool = False,
+    this_machine: bool = False,
 ) -> int:
     """``dressing-sim regress update``: regenerate the baseline files and list them; 1 when
     some were not written because they sit on a decision boundary."""
     try:
-        _describe(update(out_dir, jobs=jobs, names=names, allow_boundary=allow_boundary))
+        written = update(
+            out_dir, jobs=jobs, names=names, allow_boundary=allow_boundary,
+            this_machine=this_machine,
+        )  # fmt: skip
+        _describe(written)
     except BaselineOnBoundary as err:
         print(err)
         return 1
@@ -895,6 +945,7 @@ __all__ = [
     "evaluate",
     "load_baseline",
     "load_baselines",
+    "machine_folder",
     "main_add",
     "main_check",
     "main_update",

@@ -193,6 +193,60 @@ def test_round_trip_through_a_file(tmp_path: Path) -> None:
     assert regress.evaluate(docs, {"user1-adam": GOLDEN}).ok
 
 
+OTHER_MACHINE = {"cpu": "Other CPU", "simd": ["avx2"], "blas": ["openblas Haswell"]}
+
+
+def test_this_kind_of_machine_uses_its_own_golden_where_it_has_one(tmp_path: Path) -> None:
+    elsewhere = {**_doc(), "machine": OTHER_MACHINE}
+    _write(tmp_path, elsewhere)
+    (note,) = regress.version_notes(regress.load_baselines(tmp_path, ["user1-adam"]))
+    assert "made on another machine" in note and "--this-machine" in note
+    # This machine's own golden, with another curve: it is the one compared.
+    own_dir = tmp_path / regress.MACHINES / regress.machine_folder(machine())
+    own_dir.mkdir(parents=True)
+    own = _doc(_summary([12.0, 6.0, 4.0], [3.0, 0.0]))
+    _write(own_dir, own)
+    docs = regress.load_baselines(tmp_path, ["user1-adam"])
+    assert docs["user1-adam"]["arms"]["right"]["golden"]["energies"] == [12.0, 6.0, 4.0]
+    (note,) = regress.version_notes(docs)
+    assert "own golden (machines/" in note
+    assert regress.evaluate(docs, {"user1-adam": _summary([12.0, 6.0, 4.0], [3.0, 0.0])}).ok
+    assert not regress.evaluate(docs, {"user1-adam": GOLDEN}).ok
+    # A file in this machine's folder that another machine made is refused, not trusted.
+    _write(own_dir, {**own, "machine": OTHER_MACHINE})
+    with pytest.raises(DatasetError, match="another kind of machine than its folder") as info:
+        regress.load_baselines(tmp_path, ["user1-adam"])
+    assert "--this-machine" in str(info.value)
+    # Folder names are stable and tell kinds apart.
+    assert regress.machine_folder(OTHER_MACHINE) == regress.machine_folder(dict(OTHER_MACHINE))
+    assert regress.machine_folder(OTHER_MACHINE).startswith("other-cpu-")
+    assert regress.machine_folder({**OTHER_MACHINE, "simd": []}) != regress.machine_folder(
+        OTHER_MACHINE
+    )
+
+
+def test_update_deletes_other_machines_goldens_and_this_machine_touches_only_its_own(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def generate(chosen: Any, out_dir: Path, *args: Any) -> list[Path]:  # no physics
+        out_dir.mkdir(parents=True, exist_ok=True)
+        return [_write(out_dir, _doc(), b.name) for b in chosen]
+
+    monkeypatch.setattr(regress, "_generate", generate)
+    stale = tmp_path / regress.MACHINES / "other-cpu-0" / "user1-adam.json"
+    kept = stale.with_name("user4-adam.json")
+    stale.parent.mkdir(parents=True)
+    stale.write_text("{}")
+    kept.write_text("{}")
+    regress.update(tmp_path, names=["user1-adam"], this_machine=True)
+    own = tmp_path / regress.MACHINES / regress.machine_folder(machine()) / "user1-adam.json"
+    assert own.is_file() and stale.is_file() and not (tmp_path / "user1-adam.json").exists()
+    regress.update(tmp_path, names=["user1-adam"])
+    assert (tmp_path / "user1-adam.json").is_file()
+    assert not stale.exists() and not own.exists()  # made with the physics just replaced
+    assert kept.is_file()  # not regenerated, so not stale
+
+
 @pytest.mark.parametrize(
     ("content", "message"),
     [
@@ -258,6 +312,15 @@ def test_committed_baselines_are_well_formed() -> None:
         assert {"python", "mujoco", "numpy"} <= set(doc["versions"])
         assert {"cpu", "simd"} <= set(doc["machine"])
         assert doc["command"] == regress.COMMAND
+    # Other kinds of machine's own goldens: each loads, is of a baseline that exists, has the
+    # config the code builds, and was made on the kind of machine its folder names.
+    for path in sorted((regress.BASELINE_DIR / regress.MACHINES).glob("*/*.json")):
+        doc = regress.load_baseline(path)
+        assert path.stem in regress.BASELINE_NAMES, path
+        assert regress.machine_folder(doc["machine"]) == path.parent.name, path
+        b = regress.BASELINES[regress.BASELINE_NAMES.index(path.stem)]
+        rows = regress.compare(doc, {"arms": []}, config=regress.baseline_config(b))
+        assert not [r for r in rows if r.quantity.startswith("config.")], path
 
 
 # ------------------------------------------------------------------------------ real physics
