@@ -33,33 +33,47 @@ class Synthetic:
     """Pairs whose every iteration is recorded, for every method (the first N)."""
 
     def run(self) -> int:
+        from dressing_sim.io import ensure_dir
         from dressing_sim.synthetic.runner import run_synthetic
 
-        sink = _rerun_sink(_rerun_target(self.rerun), "synthetic")
+        target = _rerun_target(self.rerun)
         integer("rerun_pairs", self.rerun_pairs, 0)
-        result = run_synthetic(self.config, self.out, figures=self.figures)
-        print(result["table"], end="")
-        print(f"wrote {self.out}/results.json, table1.md, config.json and figures")
+        pairs = self.config.load_pairs()  # a missing or malformed dataset is refused here
+        out = ensure_dir(self.out)
+        sink = _rerun_sink(target, "synthetic")  # opened once every input has been checked
+        try:
+            result = run_synthetic(self.config, out, figures=self.figures, pairs=pairs)
+            print(result["table"], end="")
+            print(f"wrote {out}/{', '.join(result['files'])}")
+            if sink is not None:
+                _record_synthetic(sink, self.config, pairs[: self.rerun_pairs])
+        finally:
+            if sink is not None:
+                sink.close()
         if sink is not None:
-            from dressing_sim.record.sink import log_synthetic_run
-            from dressing_sim.synthetic.benchmark import run_one
-
-            pairs = self.config.load_pairs()[: self.rerun_pairs]
-            for method in self.config.methods:
-                rule = self.config.rule(method)
-                for k, pair in enumerate(pairs):
-                    res = run_one(pair, rule, self.config.optimiser, self.config.step)
-                    log_synthetic_run(
-                        sink,
-                        pair=k,
-                        method=method,
-                        paths=res.paths,
-                        optimal=pair.optimal,
-                        energies=res.energies,
-                    )
-            sink.close()
-            print(f"recorded {len(pairs)} pairs x {len(self.config.methods)} methods")
+            where = f" to {target.location}" if target.mode == "save" else ""
+            recorded = min(self.rerun_pairs, len(pairs))
+            print(f"recorded {recorded} pairs x {len(self.config.methods)} methods{where}")
         return 0
+
+
+def _record_synthetic(sink: Any, config: SyntheticConfig, pairs: Sequence[Any]) -> None:
+    """Log every iteration of every method on ``pairs``, run again (results keep no paths)."""
+    from dressing_sim.record.sink import log_synthetic_run
+    from dressing_sim.synthetic.benchmark import run_one
+
+    for method in config.methods:
+        rule = config.rule(method)
+        for k, pair in enumerate(pairs):
+            res = run_one(pair, rule, config.optimiser, config.step)
+            log_synthetic_run(
+                sink,
+                pair=k,
+                method=method,
+                paths=res.paths,
+                optimal=pair.optimal,
+                energies=res.energies,
+            )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -132,10 +146,9 @@ class BenchScene:
     """Timed runs per resolution; the median is reported."""
 
     def run(self) -> int:
-        from dressing_sim.scene.bench import bench_scene
+        from dressing_sim.scene.bench import bench_scene, check_bench
 
-        integer("repeats", self.repeats, 1)
-        real("seconds", self.seconds, 0.0, 60.0, "s", lo_open=True)
+        check_bench(self.seconds, self.repeats)  # before the table's header is printed
         print(
             "| cloth | integrator | jacket | vertices | timestep (s) "
             "| real-time factor (median) | runs | collision | constraint solver | rest |"
@@ -154,7 +167,9 @@ class BenchScene:
 
 @dataclass(frozen=True, kw_only=True)
 class BenchTrial:
-    """Wall time of one full dressing trial (both arms), its split, and recording overhead."""
+    """Wall time of one full dressing trial, its split, and recording overhead. The left arm is
+    run only within the jacket's reach (no built-in user's is), so by default it gets only its
+    reach check; --both-arms runs it in physics."""
 
     user: str = "user1"
     """Built-in user to dress."""
@@ -193,8 +208,8 @@ class BenchTrial:
 
 @dataclass(frozen=True, kw_only=True)
 class BenchVision:
-    """Time per depth image and per pose estimate (one core), and the movement-space fit on
-    one thread against OpenBLAS's default threads."""
+    """Time per depth image and per pose estimate (no thread limit set), and the movement-space
+    fit on one thread against OpenBLAS's default threads."""
 
     runs: int = 20
     """Timed runs per measurement; the median is reported."""
@@ -202,10 +217,11 @@ class BenchVision:
     """Time the movement-space fit beside a spinning process, as under --jobs."""
 
     def run(self) -> int:
-        from dressing_sim.vision.bench import main as vision_bench
+        from dressing_sim.vision.bench import run_bench
 
         integer("runs", self.runs, 1)
-        return int(vision_bench(["--runs", str(self.runs), *(["--busy"] if self.busy else [])]))
+        run_bench(runs=self.runs, busy=self.busy)
+        return 0
 
 
 @dataclass(frozen=True)
@@ -261,6 +277,11 @@ class View:
         return 0
 
 
+#: Largest snapshot (width, height): ``build_scene`` gives the model a 1280 x 960 offscreen
+#: framebuffer (``visual.global.offwidth/offheight``), and MuJoCo renders no larger image.
+SNAPSHOT_MAX_SIZE = (1280, 960)
+
+
 @dataclass(frozen=True, kw_only=True)
 class Snapshot:
     """Render a still of the dressing scene headless (EGL) to a PNG file."""
@@ -279,6 +300,14 @@ class Snapshot:
         from dressing_sim.scene.render import snapshot
 
         real("settle", self.settle, 0.0, 30.0, "s")
+        # Checked here: past the framebuffer MuJoCo fails deep in the renderer, and a negative
+        # size can abort Python.
+        integer("width", self.width, 1, SNAPSHOT_MAX_SIZE[0], "pixels")
+        integer("height", self.height, 1, SNAPSHOT_MAX_SIZE[1], "pixels")
+        if self.out.suffix.lower() != ".png":
+            raise ConfigError("out", f"must be a .png file, got {str(self.out)!r}")
+        if not self.out.parent.is_dir():
+            raise ConfigError("out", f"folder {str(self.out.parent)!r} does not exist")
         scene = self.scene.build()
         scene.run_for(self.settle)  # let the jacket drape
         snapshot(scene, self.out, width=self.width, height=self.height)
@@ -287,16 +316,23 @@ class Snapshot:
 
 
 def _rerun_target(tokens: tuple[str, ...]) -> Any:
-    """The checked --rerun target; parsed before anything is written, opened after."""
+    """The checked --rerun target; checked before anything is written (a save folder is only
+    checked writable here), created and opened by :func:`_rerun_sink`."""
     from dressing_sim.record.sink import parse_rerun_target
 
-    return parse_rerun_target(tokens)
+    return parse_rerun_target(tokens, create_folder=False)
 
 
 def _rerun_sink(target: Any, name: str) -> Any:
+    """The open recording of ``target`` (None for off); call it once all input is checked."""
+    from dressing_sim.io import ensure_dir
     from dressing_sim.record.sink import open_sink
 
-    return None if target.mode == "off" else open_sink(target, recording_name=name)
+    if target.mode == "off":
+        return None
+    if target.mode == "save":
+        ensure_dir(Path(target.location).parent, "rerun")
+    return open_sink(target, recording_name=name)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -351,7 +387,16 @@ class User:
         return self.action.run()
 
 
-def _profile(user: str | None, user_file: Path | None, random_seed: int | None = None) -> Any:
+def _profile(
+    user: str | None,
+    user_file: Path | None,
+    random_seed: int | None = None,
+    *,
+    field: str = "user",
+) -> Any:
+    """The profile chosen by --user (``field`` names that flag in errors), --user-file or
+    --random-user."""
+    from dressing_sim.errors import InvalidName
     from dressing_sim.users import USER_NAMES, builtin_user, load_profile, random_user
     from dressing_sim.users.profile import MAX_SEED
 
@@ -364,12 +409,19 @@ def _profile(user: str | None, user_file: Path | None, random_seed: int | None =
         integer("random_user", random_seed, 0, MAX_SEED, note="(a seed)")
         return random_user(random_seed)
     name = user or "user1"
-    if name.startswith("random") and name[6:].isdigit():
-        return random_user(int(name[6:]))
+    valid = (*USER_NAMES, "random<SEED>")
+    digits = name[6:]
+    # isdigit() alone passes digits int() refuses ("²"); only ASCII digits make a seed.
+    if name.startswith("random") and digits.isascii() and digits.isdigit():
+        if int(digits) > MAX_SEED:
+            raise ConfigError(
+                field,
+                f"{name!r} has a seed above {MAX_SEED}; valid values are: "
+                f"{', '.join(valid)} (SEED an integer in [0, {MAX_SEED}])",
+            )
+        return random_user(int(digits))
     if name not in USER_NAMES:
-        from dressing_sim.errors import InvalidName
-
-        raise InvalidName("user", name, (*USER_NAMES, "random<SEED>"))
+        raise InvalidName(field, name, valid)
     return builtin_user(name)
 
 
@@ -474,7 +526,12 @@ def _run_and_summarise(
         if sink is not None:
             sink.close()
     print(write_summary(records, out, title), end="")
-    print(f"wrote {out}/trials.jsonl, table2.md, summary.json, energy_curves.png, paths.png")
+    # write_summary draws the plots only from records; trials.jsonl holds them.
+    written = ["config.json", "table2.md", "summary.json"]
+    if records:
+        written[:0] = ["trials.jsonl"]
+        written += ["energy_curves.png", "paths.png"]
+    print(f"wrote {out}/{', '.join(written)}")
     return records
 
 
@@ -523,11 +580,11 @@ class Dress:
         config = self.trial.config()
         target = _rerun_target(self.rerun)
         check_run(self.trials, self.jobs, recording=target.mode != "off")
-        out = ensure_dir(self.out)
         payload = {"user": profile.to_dict(), "trial": config.to_dict(), "trials": self.trials}
         rules = [config.optimiser]
-        if self.resume:  # refused before config.json is rewritten
-            check_resume(out, [profile], [config], self.trials, payload=payload, rules=rules)
+        if self.resume:  # only reads OUT: refused before anything is written
+            check_resume(self.out, [profile], [config], self.trials, payload=payload, rules=rules)
+        out = ensure_dir(self.out)
         save_config(out, payload, rules=rules)
         sink = _rerun_sink(target, f"dress {profile.name}")
         records = _run_and_summarise(
@@ -611,12 +668,13 @@ class Experiment:
         from dressing_sim.dressing.experiment import check_resume, check_run, save_config
         from dressing_sim.io import ensure_dir
 
-        profiles = [_profile(u, None) for u in self.users]
+        if not self.users:  # `--users` with no values would run nothing
+            raise ConfigError("users", "give at least one user: user1 ... user6 or random<SEED>")
+        profiles = [_profile(u, None, field="users") for u in self.users]
         configs = self.configs()
         names = [c.optimiser for c in configs]
         target = _rerun_target(self.rerun)
         check_run(self.trials, self.jobs, recording=target.mode != "off")
-        out = ensure_dir(self.out)
         payload = {
             "users": list(self.users),
             "optimisers": list(names),
@@ -624,8 +682,9 @@ class Experiment:
             "learning_rates": {n: c.learning_rate for n, c in zip(names, configs, strict=True)},
             "trials": self.trials,
         }
-        if self.resume:  # refused before config.json is rewritten
-            check_resume(out, profiles, configs, self.trials, payload=payload, rules=names)
+        if self.resume:  # only reads OUT: refused before anything is written
+            check_resume(self.out, profiles, configs, self.trials, payload=payload, rules=names)
+        out = ensure_dir(self.out)
         save_config(out, payload, rules=names)
         sink = _rerun_sink(target, "experiment")
         title = "Physics Table I: update rules" if len(names) > 1 else "Table II"
@@ -676,6 +735,8 @@ class Calibrate:
 
         from dressing_sim.dressing.calibrate_cli import write_calibration
 
+        if not self.offsets:  # `--offsets` with no values would write empty results
+            raise ConfigError("offsets", "give at least one offset in [0, 0.3] m")
         for o in self.offsets:
             if not (math.isfinite(o) and 0.0 <= o <= 0.3):
                 raise ConfigError("offsets", f"must be finite offsets in [0, 0.3] m, got {o}")

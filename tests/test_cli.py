@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -156,3 +157,259 @@ def test_bench_scene_prints_factors_and_a_split_that_sums_to_one(
         assert row["collision"] + row["solver"] + row["rest"] == pytest.approx(1.0)
         assert 0 < row["solver"] < 1
     assert main(["bench", "scene", "--repeats", "0"]) == 2
+
+
+# --- input is checked before anything is written -----------------------------------------
+
+
+def _one_error_line(capsys: pytest.CaptureFixture[str]) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert "Traceback" not in err[0]
+    return err[0]
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--rerun-pairs", "-1"], "rerun_pairs"),
+        (["--dataset", "missing.json"], "dataset"),
+    ],
+)
+def test_synthetic_checks_its_input_before_the_recording_or_out_exists(
+    args: list[str], needle: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rrd, out = tmp_path / "rec" / "run.rrd", tmp_path / "out"
+    args = [*args, "--rerun", "save", str(rrd), "--out", str(out)]
+    assert main(["synthetic", "--pairs", "1", *args]) == 2
+    assert _one_error_line(capsys).startswith(f"dressing-sim: error: {needle}:")
+    assert not rrd.parent.exists() and not out.exists()
+
+
+def test_synthetic_closes_the_recording_when_the_run_fails(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import dressing_sim.cli as cli
+    import dressing_sim.synthetic.runner as runner
+    from dressing_sim.errors import ConfigError
+
+    class Sink:
+        closed = False
+
+        def close(self) -> None:
+            Sink.closed = True
+
+    def fail(*args: object, **kwargs: object) -> None:
+        raise ConfigError("out", "disk full")
+
+    monkeypatch.setattr(cli, "_rerun_sink", lambda target, name: Sink())
+    monkeypatch.setattr(runner, "run_synthetic", fail)
+    args = ["synthetic", "--pairs", "1", "--rerun", "spawn", "--out", str(tmp_path / "o")]
+    assert main(args) == 2
+    assert "disk full" in _one_error_line(capsys)
+    assert Sink.closed
+
+
+def test_synthetic_without_figures_says_only_what_it_wrote(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    args = ["synthetic", "--pairs", "1", "--methods", "adam", "--jobs", "1", "--no-figures"]
+    assert main([*args, "--out", str(out)]) == 0
+    wrote = [line for line in capsys.readouterr().out.splitlines() if line.startswith("wrote")]
+    assert wrote == [f"wrote {out}/results.json, table1.md, config.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["config.json", "results.json", "table1.md"]
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["dress", "--user", "random\u00b2"], "user: unknown value 'random\u00b2'"),
+        (["dress", "--user", "random99999999999999999999"], "user: 'random9999"),
+        (["experiment", "--users", "user1", "random\u00b2"], "users: unknown value"),
+        (["experiment", "--users", "random99999999999999999999"], "users: 'random9999"),
+    ],
+)
+def test_a_user_that_is_no_seed_exits_2_naming_the_user_field(
+    args: list[str], needle: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "never"
+    assert main([*args, "--out", str(out)]) == 2
+    line = _one_error_line(capsys)
+    assert needle in line and "user1" in line and "random<SEED>" in line
+    assert not out.exists()
+
+
+def test_bench_scene_refuses_less_than_one_timestep(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "scene", "--seconds", "0.0009", "--repeats", "1"]) == 2
+    assert "seconds: must be a finite number in [0.002, 60] s" in _one_error_line(capsys)
+    assert capsys.readouterr().out == ""  # refused before the table's header
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--width", "0"], "width: must be an integer in [1, 1280] pixels"),
+        (["--width", "-5"], "width: must be an integer in [1, 1280] pixels"),
+        (["--width", "1281"], "width: must be an integer in [1, 1280] pixels"),
+        (["--height", "961"], "height: must be an integer in [1, 960] pixels"),
+    ],
+)
+def test_snapshot_checks_the_image_size_before_building_the_scene(
+    args: list[str], needle: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "scene.png"
+    assert main(["snapshot", *args, "--out", str(out)]) == 2
+    assert needle in _one_error_line(capsys)
+    assert not out.exists()
+
+
+def test_snapshot_size_limit_is_the_scene_framebuffer() -> None:
+    from dressing_sim.cli import SNAPSHOT_MAX_SIZE
+    from dressing_sim.scene.compose import SceneOptions, build_scene
+
+    vis = build_scene(options=SceneOptions(jacket="coarse")).model.vis.global_
+    assert SNAPSHOT_MAX_SIZE == (vis.offwidth, vis.offheight)
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["perceive", "--seed", "-1"], "seed"),
+        (["perceive", "--jacket", "fine"], "jacket"),
+        (["calibrate", "--jacket", "fine"], "jacket"),
+        (["calibrate", "--directions", "sideways"], "directions"),
+        (["dress", "--trials", "0", "--rerun", "save", "{rec}"], "trials"),
+        (["dress", "--jobs", "2", "--rerun", "save", "{rec}"], "rerun"),
+        (["experiment", "--users", "user1", "--jobs", "-1", "--rerun", "save", "{rec}"], "jobs"),
+        (["experiment", "--users"], "users"),
+        (["calibrate", "--offsets"], "offsets"),
+        (["calibrate", "--directions"], "directions"),
+    ],
+)
+def test_bad_input_creates_no_folder_and_no_recording(
+    args: list[str], needle: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out, rec = tmp_path / "out", tmp_path / "rec" / "run.rrd"
+    args = [a.format(rec=rec) for a in args]
+    assert main([*args, "--out", str(out)]) == 2
+    assert _one_error_line(capsys).startswith(f"dressing-sim: error: {needle}:")
+    assert not out.exists() and not rec.parent.exists()
+
+
+def test_perceive_writes_its_config_before_running(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import dressing_sim.scene.compose as compose
+    from dressing_sim.errors import ModelError
+
+    def stop(*args: object, **kwargs: object) -> None:
+        raise ModelError("stopped after the config")
+
+    monkeypatch.setattr(compose, "build_scene", stop)  # the first step after the config
+    out = tmp_path / "p"
+    args = ["perceive", "--user", "user3", "--seed", "2", "--jacket", "coarse"]
+    assert main([*args, "--out", str(out)]) == 2
+    assert "stopped after the config" in _one_error_line(capsys)
+    config = json.loads((out / "config.json").read_text())
+    assert config["user"]["user"]["name"] == "user3"
+    assert (config["seed"], config["jacket"]) == (2, "coarse")
+    assert config["trial"]["perception"] == "vision"
+    assert "numpy" in config["versions"] and config["command"].startswith("dressing-sim")
+
+
+def test_calibrate_writes_its_config_and_says_only_what_it_wrote(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import dressing_sim.dressing.calibrate as calibrate
+
+    def curve(profile: object, offsets: list[float], config: object, **kw: object) -> list[Any]:
+        # A stand-in for the physics: the rows calibration_curve returns.
+        row = {"peak_windowed": 1.0, "peak_person": 0.5, "status": "ok", "first_detection": None}
+        return [{"offset": o, **row} for o in offsets]
+
+    monkeypatch.setattr(calibrate, "calibration_curve", curve)
+    out = tmp_path / "c"
+    args = ["calibrate", "--offsets", "0", "0.02", "--directions", "down", "--out", str(out)]
+    assert main(args) == 0
+    config = json.loads((out / "config.json").read_text())
+    assert config["offsets"] == [0.0, 0.02] and config["directions"] == ["down"]
+    assert config["jacket"] == "coarse" and config["user"]["user"]["name"] == "user1"
+    assert "numpy" in config["versions"] and config["command"].startswith("dressing-sim")
+    wrote = capsys.readouterr().out.strip().splitlines()[-1]
+    assert wrote == f"wrote {out}/config.json, calibration.json and calibration.png"
+    assert sorted(p.name for p in out.iterdir()) == [
+        "calibration.json",
+        "calibration.png",
+        "config.json",
+    ]
+
+
+def test_the_run_summary_names_only_files_written(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import dressing_sim.dressing.experiment as experiment
+    from dressing_sim.cli import _run_and_summarise
+
+    monkeypatch.setattr(experiment, "run_trials", lambda *args, **kwargs: [])
+    _run_and_summarise([], [], 1, tmp_path, 1, False, None, "Nothing")
+    wrote = capsys.readouterr().out.strip().splitlines()[-1]
+    assert wrote == f"wrote {tmp_path}/config.json, table2.md, summary.json"  # no plots, no trials
+    assert not (tmp_path / "energy_curves.png").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [(["--runs", "0"], "runs: must be an integer >= 1"), (["--width", "0"], "width: must be")],
+)
+def test_vision_bench_module_exits_2_with_one_line(
+    args: list[str], needle: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from dressing_sim.vision.bench import main as vision_bench
+
+    assert vision_bench(args) == 2
+    line = _one_error_line(capsys)
+    assert line.startswith("python -m dressing_sim.vision.bench: error: ") and needle in line
+
+
+def test_vision_bench_module_run_as_a_script_exits_2_without_a_traceback() -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "dressing_sim.vision.bench", "--width", "0"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and "width: must be an integer" in proc.stderr
+
+
+def test_bench_trial_help_says_the_left_arm_needs_both_arms(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    with pytest.raises(SystemExit):
+        main(["bench", "trial", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "(both arms)" not in text
+    assert "by default it gets only its reach check; --both-arms runs it in physics" in text
+
+
+def test_a_recording_folder_is_checked_first_and_created_when_the_recording_opens(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from dressing_sim.errors import ConfigError
+    from dressing_sim.record.sink import RerunTarget, parse_rerun_target
+
+    rrd = tmp_path / "new" / "sub" / "run.rrd"
+    assert parse_rerun_target(("save", str(rrd)), create_folder=False) == RerunTarget(
+        "save", str(rrd)
+    )
+    assert not (tmp_path / "new").exists()
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(ConfigError, match="is not a folder"):
+        parse_rerun_target(("save", str(blocker / "sub" / "run.rrd")), create_folder=False)
+    args = ["synthetic", "--pairs", "1", "--methods", "adam", "--jobs", "1", "--no-figures"]
+    args += ["--rerun", "save", str(rrd), "--rerun-pairs", "1", "--out", str(tmp_path / "o")]
+    assert main(args) == 0
+    assert rrd.stat().st_size > 0
+    assert f"recorded 1 pairs x 1 methods to {rrd}" in capsys.readouterr().out

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from dressing_sim.errors import InvalidName
+from dressing_sim.errors import ConfigError, InvalidName
 from dressing_sim.io import ensure_dir, save_figure, write_json_atomic
 from dressing_sim.users import UserProfile
 
@@ -29,16 +29,33 @@ def write_calibration(
     *,
     jacket: str = "coarse",
 ) -> str:
-    """Run :func:`calibration_curve` per direction; write calibration.json and .png."""
+    """Run :func:`calibration_curve` per direction; write calibration.json and .png.
+
+    ``out``/config.json (user, jacket, offsets, directions, the trial config, versions and
+    the command line) is written once the input is checked, before anything runs.
+    """
     from dressing_sim.dressing.calibrate import calibration_curve
+    from dressing_sim.dressing.experiment import save_config
     from dressing_sim.dressing.trial import TrialConfig
     from dressing_sim.provenance import provenance
 
+    if not directions:  # `--directions` with no values would run nothing
+        raise ConfigError("directions", f"give at least one of: {', '.join(DIRECTIONS)}")
     for name in directions:
         if name not in DIRECTIONS:
             raise InvalidName("directions", name, DIRECTIONS)
+    if not offsets:
+        raise ConfigError("offsets", "give at least one offset")
+    config = TrialConfig(jacket=jacket, perception="truth")  # checks jacket
     out = ensure_dir(out)
-    config = TrialConfig(jacket=jacket, perception="truth")
+    payload = {
+        "user": profile.to_dict(),
+        "jacket": jacket,
+        "offsets": list(offsets),
+        "directions": list(directions),
+        "trial": config.to_dict(),
+    }
+    save_config(out, payload)
     curves: dict[str, list[dict[str, Any]]] = {}
     for name in directions:
         curves[name] = calibration_curve(
@@ -79,7 +96,7 @@ def write_calibration(
         "corrective: cos(update step, way back to the true path), > 0 corrects; along motion: "
         "cos(force, gripper motion), near 1 is drag"
     )
-    lines.append(f"wrote {out}/calibration.json and calibration.png")
+    lines.append(f"wrote {out}/config.json, calibration.json and calibration.png")
     return "\n".join(lines) + "\n"
 
 

@@ -29,16 +29,29 @@ def _save_image(
 
 
 def write_perception(profile: UserProfile, out: Path, *, seed: int, jacket: str) -> str:
-    """Run perception for ``profile`` and write its files; return a text summary."""
+    """Run perception for ``profile`` and write its files; return a text summary.
+
+    ``out``/config.json (user, seed, jacket, the trial config perception runs with, versions
+    and the command line) is written once the input is checked, before perception runs.
+    """
+    from dressing_sim.dressing.experiment import save_config
     from dressing_sim.dressing.perceive import perceive
     from dressing_sim.dressing.trial import TrialConfig, grip_offset
     from dressing_sim.scene.compose import SceneOptions, build_scene
     from dressing_sim.vision import PART_NAMES, label_frame
     from dressing_sim.vision.movement import plot_movement_space
 
+    config = TrialConfig(seed=seed, jacket=jacket, perception="vision")  # checks seed, jacket
+    options = SceneOptions(jacket=jacket)
     out = ensure_dir(out)
-    config = TrialConfig(seed=seed, jacket=jacket, perception="vision")
-    scene = build_scene(profile.body, SceneOptions(jacket=jacket))
+    payload = {
+        "user": profile.to_dict(),
+        "seed": seed,
+        "jacket": jacket,
+        "trial": config.to_dict(),
+    }
+    save_config(out, payload)
+    scene = build_scene(profile.body, options)
     offset = grip_offset(scene)
     result = perceive(scene, profile, config, offset)
     lines = [f"perception of {profile.name} (seed {seed})"]
@@ -92,5 +105,9 @@ def write_perception(profile: UserProfile, out: Path, *, seed: int, jacket: str)
             f"{np.round(view['start'], 3).tolist()}; joint errors {errs}"
         )
     write_json_atomic(out / "perception.json", summary)
-    lines.append(f"wrote {out}/perception.json, depth/labels/movement-space images per arm")
+    arms = ", ".join(result.views)
+    lines.append(
+        f"wrote {out}/config.json, perception.json, and per arm ({arms}) depth .npy/.png, "
+        "labels, true labels and movement space .json/.png"
+    )
     return "\n".join(lines) + "\n"

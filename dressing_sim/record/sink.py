@@ -50,11 +50,14 @@ def _arity(mode: str) -> str:
     return {"save": "a FILE.rrd", "connect": "a URL"}.get(mode, "no argument")
 
 
-def parse_rerun_target(tokens: Sequence[str]) -> RerunTarget:
+def parse_rerun_target(tokens: Sequence[str], *, create_folder: bool = True) -> RerunTarget:
     """Parse the CLI form ``--rerun off|spawn|save FILE.rrd|connect URL`` (tokens after the flag).
 
     A save path must end in ``.rrd`` and its folder is created (and checked writable) here,
-    so a bad path fails before any simulation runs.
+    so a bad path fails before any simulation runs. With ``create_folder=False`` nothing is
+    created: the folder, or the nearest existing folder above it, is only checked writable,
+    so a command can check all its input before it writes anything (it creates the folder
+    when it opens the recording).
     """
     tokens = tuple(tokens)
     if not tokens:
@@ -67,7 +70,7 @@ def parse_rerun_target(tokens: Sequence[str]) -> RerunTarget:
         got = "missing argument" if len(args) < expected else f"extra argument {args[expected]!r}"
         raise ConfigError("rerun", f"{got}: {mode!r} takes {_arity(mode)}; {VALID_FORMS}")
     if mode == "save":
-        return RerunTarget("save", _check_save_path(args[0]))
+        return RerunTarget("save", _check_save_path(args[0], create_folder))
     if mode == "connect":
         if not args[0].startswith(URL_SCHEMES):
             schemes = ", ".join(URL_SCHEMES)
@@ -80,15 +83,25 @@ def parse_rerun_target(tokens: Sequence[str]) -> RerunTarget:
     return RerunTarget(mode)
 
 
-def _check_save_path(location: str) -> str:
+def _check_save_path(location: str, create_folder: bool = True) -> str:
     path = Path(location)
     if path.suffix != ".rrd":
         raise ConfigError("rerun", f"save path {location!r} must end in .rrd; {VALID_FORMS}")
     folder = path.parent
     try:
-        folder.mkdir(parents=True, exist_ok=True)
+        if create_folder:
+            folder.mkdir(parents=True, exist_ok=True)
+            probed = folder
+        else:  # the folder mkdir would create things in: the nearest one that exists
+            probed = next(p for p in (folder, *folder.parents) if p.exists())
+            if not probed.is_dir():
+                raise ConfigError(
+                    "rerun",
+                    f"cannot write to folder {str(folder)!r}: {str(probed)!r} is not a "
+                    f"folder; {VALID_FORMS}",
+                )
         # os.access can lie (root, network mounts): create a real file to be sure.
-        with tempfile.NamedTemporaryFile(dir=folder, prefix=".rerun-write-test-"):
+        with tempfile.NamedTemporaryFile(dir=probed, prefix=".rerun-write-test-"):
             pass
     except OSError as err:
         reason = err.strerror or str(err)

@@ -11,6 +11,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from dressing_sim._checks import integer, real
 from dressing_sim.scene.compose import (
     CLOTH_MODELS,
     JACKET_RESOLUTIONS,
@@ -18,6 +19,9 @@ from dressing_sim.scene.compose import (
     SceneOptions,
     build_scene,
 )
+
+MAX_SECONDS = 60.0
+"""Longest timed run (simulated s)."""
 
 
 def _timed(scene: DressingScene, seconds: float) -> float:
@@ -104,6 +108,16 @@ def step_stats() -> Iterator[StepStats]:
         mujoco.set_mjcb_time(clock)
 
 
+def check_bench(seconds: float, repeats: int) -> None:
+    """Refuse a run :func:`bench_scene` cannot time (ConfigError naming the field).
+
+    ``seconds`` must be at least one timestep of the benchmarked scenes: below it
+    ``run_for`` takes no step, and there is nothing to time or split.
+    """
+    integer("repeats", repeats, 1)
+    real("seconds", seconds, SceneOptions().timestep, MAX_SECONDS, "s")
+
+
 def bench_scene(seconds: float = 3.0, repeats: int = 3) -> list[dict[str, Any]]:
     """Per cloth model and jacket resolution: median real-time factor and MuJoCo's cost split.
 
@@ -111,6 +125,7 @@ def bench_scene(seconds: float = 3.0, repeats: int = 3) -> list[dict[str, Any]]:
     step); the split is measured in a separate pass with one, so only its ratios are used.
     The scene starts from its holding pose each run, the jacket at rest.
     """
+    check_bench(seconds, repeats)
     rows = []
     for cloth, resolution in ((c, r) for c in CLOTH_MODELS for r in JACKET_RESOLUTIONS):
         scene = build_scene(options=SceneOptions(jacket=resolution, cloth=cloth))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -17,19 +18,29 @@ from dressing_sim.synthetic.benchmark import (
     summarise,
     table_markdown,
 )
+from dressing_sim.synthetic.dataset import PathPair
 from dressing_sim.synthetic.plots import plot_distributions, plot_iterations
 
 FIGURE_PAIRS = (0, 1)
 
 
-def run_synthetic(config: SyntheticConfig, out: Path, *, figures: bool = True) -> dict[str, Any]:
+def run_synthetic(
+    config: SyntheticConfig,
+    out: Path,
+    *,
+    figures: bool = True,
+    pairs: Sequence[PathPair] | None = None,
+) -> dict[str, Any]:
     """Run every method on every pair and write ``out``/{config,results}.json, table1.md, figures.
 
-    ``results.json`` is rewritten atomically after each method, so an interrupted run
-    keeps every finished method and no file is ever half-written.
+    ``pairs`` are ``config.load_pairs()``, for a caller that has loaded them already; the
+    result's ``files`` names the files written in ``out``. ``results.json`` is rewritten
+    atomically after each method, so an interrupted run keeps every finished method and no
+    file is ever half-written.
     """
+    # The dataset is read (and checked) before the out folder is created.
+    pairs = config.load_pairs() if pairs is None else list(pairs)
     out = ensure_dir(out)
-    pairs = config.load_pairs()
     write_json_atomic(
         out / "config.json",
         {"config": config.to_dict(), "pairs": len(pairs), **provenance()},
@@ -61,6 +72,7 @@ def run_synthetic(config: SyntheticConfig, out: Path, *, figures: bool = True) -
         "Ours beside Gao et al. (IROS 2016). Mean (std) over pairs; "
         "time is one run's wall time.\n\n" + table,
     )
+    files = ["results.json", "table1.md", "config.json"]  # what the caller may say it wrote
     if figures:
         method = "adam" if "adam" in config.methods else config.methods[0]
         examples = [
@@ -70,4 +82,5 @@ def run_synthetic(config: SyntheticConfig, out: Path, *, figures: bool = True) -
         ]
         plot_iterations(examples, method, out / "fig2_iterations.png")
         plot_distributions(records, out / "distributions.png")
-    return {"summary": summary, "table": table, "records": records}
+        files += ["fig2_iterations.png", "distributions.png"]
+    return {"summary": summary, "table": table, "records": records, "files": files}

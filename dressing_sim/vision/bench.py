@@ -2,23 +2,28 @@
 
 Prints the median wall time per depth image (ray casting, with the jacket), per feature
 extraction (against the plain formula, as a ratio measured in the same run), and per pose
-estimate (forest prediction + joint extraction) over several runs, single-threaded; and the
-movement-space fit on one BLAS thread against OpenBLAS's default thread count (a ratio
-measured in the same run), optionally with another process spinning (``--busy``), as under
-``--jobs``.
+estimate (forest prediction + joint extraction) over several runs; and the movement-space
+fit on one BLAS thread against OpenBLAS's default thread count (a ratio measured in the same
+run), optionally with another process spinning (``--busy``), as under ``--jobs``.
+
+No thread limit is set for the first three: the ray cast and the forest (``n_jobs=1``) run
+on one thread, while NumPy's matrix products may use OpenBLAS's default threads. Only the
+movement-space fit is held to one thread (by ``fit_movement_space`` itself).
 """
 
 from __future__ import annotations
 
 import argparse
 import multiprocessing
-import os
 import statistics
+import sys
 import time
 from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from dressing_sim._checks import integer
+from dressing_sim.errors import DressingSimError
 from dressing_sim.scene.compose import SceneOptions, build_scene
 from dressing_sim.scene.human import HumanBody
 from dressing_sim.vision.depth import CameraConfig, DepthFrame, capture_depth
@@ -143,28 +148,26 @@ def movement_fit_speedup(runs: int, busy: bool) -> tuple[float, float, float]:
     return statistics.median(one), statistics.median(default), statistics.median(ratios)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
-    parser.add_argument("--runs", type=int, default=20, help="timed runs per measurement")
-    parser.add_argument("--width", type=int, default=160, help="image width (pixels)")
-    parser.add_argument("--height", type=int, default=120, help="image height (pixels)")
-    parser.add_argument(
-        "--busy", action="store_true", help="time the movement-space fit beside a spinning process"
-    )
-    args = parser.parse_args(argv)
-    os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core, as the requirement states
-    camera = CameraConfig(width=args.width, height=args.height)
+def run_bench(*, runs: int = 20, width: int = 160, height: int = 120, busy: bool = False) -> None:
+    """Time the pipeline and print the figures (see the module docstring).
+
+    Raises:
+        ConfigError: ``runs`` < 1, or a width or height the depth camera refuses; both
+            before anything is built or timed.
+    """
+    integer("runs", runs, 1)  # statistics.median needs at least one time
+    camera = CameraConfig(width=width, height=height)
     estimator = PoseEstimator.load_or_train()
     scene = build_scene(HumanBody.default(), SceneOptions(jacket="coarse"))
     randomise_scene(scene, np.random.default_rng(0), occluders=True)
     cam = scene.handles.top_camera
     frame = capture_depth(scene.model, scene.data, cam, camera)
-    t_depth = median_time(lambda: capture_depth(scene.model, scene.data, cam, camera), args.runs)
+    t_depth = median_time(lambda: capture_depth(scene.model, scene.data, cam, camera), runs)
     forest = estimator.forest
-    t_feat, speedup, pixels = feature_speedup(frame, forest.u, forest.v, args.runs)
-    t_pred = median_time(lambda: estimator.forest.predict(frame), args.runs)
-    t_pose = median_time(lambda: estimator.estimate(frame), args.runs)
-    print(f"image {args.width}x{args.height}, median of {args.runs} runs")
+    t_feat, speedup, pixels = feature_speedup(frame, forest.u, forest.v, runs)
+    t_pred = median_time(lambda: estimator.forest.predict(frame), runs)
+    t_pose = median_time(lambda: estimator.estimate(frame), runs)
+    print(f"image {width}x{height}, median of {runs} runs")
     print(f"depth image:   {1e3 * t_depth:7.1f} ms")
     print(
         f"features:      {1e3 * t_feat:7.1f} ms ({pixels} pixels; {speedup:.2f}x the plain "
@@ -172,13 +175,33 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     print(f"forest labels: {1e3 * t_pred:7.1f} ms (features + trees)")
     print(f"pose estimate: {1e3 * t_pose:7.1f} ms (labels + joints)")
-    runs = max(3, args.runs // 4)
-    t_one, t_default, ratio = movement_fit_speedup(runs, args.busy)
+    fit_runs = max(3, runs // 4)
+    t_one, t_default, ratio = movement_fit_speedup(fit_runs, busy)
     print(
         f"movement fit:  {1e3 * t_one:7.1f} ms on one thread, {1e3 * t_default:.1f} ms on "
-        f"OpenBLAS's default threads ({ratio:.1f}x; same fit; median of {runs}"
-        + (", beside a spinning process)" if args.busy else ")")
+        f"OpenBLAS's default threads ({ratio:.1f}x; same fit; median of {fit_runs}"
+        + (", beside a spinning process)" if busy else ")")
     )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; bad input prints one line and returns exit code 2, like ``dressing-sim``."""
+    parser = argparse.ArgumentParser(
+        prog="python -m dressing_sim.vision.bench",
+        description=__doc__.splitlines()[0] if __doc__ else None,
+    )
+    parser.add_argument("--runs", type=int, default=20, help="timed runs per measurement (>= 1)")
+    parser.add_argument("--width", type=int, default=160, help="image width (pixels, 8-2048)")
+    parser.add_argument("--height", type=int, default=120, help="image height (pixels, 8-2048)")
+    parser.add_argument(
+        "--busy", action="store_true", help="time the movement-space fit beside a spinning process"
+    )
+    args = parser.parse_args(argv)
+    try:
+        run_bench(runs=args.runs, width=args.width, height=args.height, busy=args.busy)
+    except DressingSimError as err:
+        print(f"{parser.prog}: error: {err}", file=sys.stderr)
+        return 2
     return 0
 
 
