@@ -217,10 +217,15 @@ def _run_task(task: Task) -> tuple[str, str, dict[str, Any]]:
     return name, label, summarise(run_trial(builtin_user(user), config))
 
 
-def _run_all(tasks: Sequence[Task], jobs: int) -> dict[tuple[str, str], dict[str, Any]]:
+def _check_jobs(jobs: int) -> int:
+    """``jobs`` (0: one per core) as a process count; ConfigError before anything is written."""
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 0:
         raise ConfigError("jobs", f"must be an integer >= 0 (0: one per core); got {jobs!r}")
-    jobs = jobs or (os.cpu_count() or 1)
+    return jobs or (os.cpu_count() or 1)
+
+
+def _run_all(tasks: Sequence[Task], jobs: int) -> dict[tuple[str, str], dict[str, Any]]:
+    jobs = _check_jobs(jobs)
     if jobs == 1 or len(tasks) <= 1:
         results = [_run_task(t) for t in tasks]
     else:
@@ -417,6 +422,7 @@ def _generate(
 ) -> list[Path]:
     """Run each baseline's golden and spread trials and write its file (not one on a
     decision boundary, unless ``allow_boundary``)."""
+    _check_jobs(jobs)
     out_dir = ensure_dir(Path(out_dir), "out_dir")
     configs = {b.name: baseline_config(b) for b in chosen}
     spreads = {b.name: perturbations(configs[b.name], spread_seeds) for b in chosen}
@@ -833,6 +839,7 @@ def check(
     """
     available = baselines_in(baseline_dir)
     docs = load_baselines(baseline_dir, names, available)
+    _check_jobs(jobs)
     out = ensure_dir(Path(out))
     chosen = _select(list(docs), available)
     configs = {b.name: baseline_config(b) for b in chosen}

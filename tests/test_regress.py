@@ -16,7 +16,7 @@ import pytest
 
 from dressing_sim import regress
 from dressing_sim.dressing.trial import TrialConfig
-from dressing_sim.errors import DatasetError
+from dressing_sim.errors import ConfigError, DatasetError
 from dressing_sim.provenance import machine
 from dressing_sim.scene import compose
 from dressing_sim.scene.jacket import JacketOptions
@@ -291,6 +291,16 @@ def test_missing_folder_or_file_raises_dataset_error(tmp_path: Path) -> None:
         regress.check(tmp_path / "nowhere", out=tmp_path / "out")
     with pytest.raises(DatasetError, match=re.escape("user1-adam.json: baseline file not found")):
         regress.check(tmp_path, out=tmp_path / "out", names=["user1-adam"])
+
+
+def test_bad_jobs_is_refused_before_anything_is_written(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError) as err:
+        regress.check(out=tmp_path / "out", names=["user1-adam"], jobs=-1)
+    assert err.value.field == "jobs"
+    with pytest.raises(ConfigError) as err:
+        regress.add(regress.Baseline(user="user2", optimiser="adam"), tmp_path / "b", jobs=-1)
+    assert err.value.field == "jobs"
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_plot_is_written(tmp_path: Path) -> None:
