@@ -229,8 +229,15 @@ def run_trials(
             on_record(record)
 
     if jobs == 1 or len(todo) <= 1:
+        # One recording holds the whole run: its trial timeline numbers the trials of every
+        # user and rule in the run's order (t restarts at 0 for each), so none overwrite.
+        shown = {key: k for k, key in enumerate(_planned(profiles, configs, trials))}
         for profile, config, t in todo:
-            finished(run_trial(profile, config, trial=t, sink=sink))
+            if sink is None:
+                finished(run_trial(profile, config, trial=t))
+            else:
+                k = shown[(profile.name, config.optimiser, t)]
+                finished(run_trial(profile, config, trial=t, sink=sink, recording_trial=k))
     else:
         with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=_SPAWN) as pool:
             futures = [pool.submit(_run_one, (p.to_dict(), c, t)) for p, c, t in todo]

@@ -219,13 +219,16 @@ def perceive(
             "joint_error": {lm: float(np.linalg.norm(marks[lm] - truth[lm])) for lm in LANDMARKS},
         }
         if eyes.last_frame is not None and not isinstance(sink, NullSink):
-            est = eyes.last_estimate
+            from dressing_sim.vision import PART_NAMES
+
+            # Under perception/<side>: each arm has its own image, joints and GMM. Perception
+            # comes before any physics, so both arms' are stamped at the trial's start.
+            sink.set_time(iteration=0, sim_time=0.0)
             sink.log_perception(
                 depth=eyes.last_frame.depth,
-                labels=est.labels
-                if hasattr(est, "labels")
-                else np.zeros_like(eyes.last_frame.depth, dtype=np.int64),
-                n_labels=16,
+                labels=eyes.last_estimate.labels,  # the forest's classes, PART_NAMES indices
+                n_labels=len(PART_NAMES),
+                label_names=PART_NAMES,
                 detected={lm: marks[lm] for lm in LANDMARKS},
                 truth=truth,
                 gmm_means=space.means,

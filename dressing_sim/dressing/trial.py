@@ -304,12 +304,25 @@ def run_trial(
     trial: int = 0,
     sink: Sink | None = None,
     scene: DressingScene | None = None,
+    recording_trial: int | None = None,
 ) -> dict[str, Any]:
     """Run one trial and return its record (a JSON-ready dict; ``wall_time`` and ``timing``
-    are the only machine-dependent fields)."""
+    are the only machine-dependent fields).
+
+    ``recording_trial`` is the trial's value on the recording's ``trial`` timeline (default
+    ``trial``): :func:`~dressing_sim.dressing.experiment.run_trials` numbers the trials of a
+    whole run, so that the trials of several users and update rules stay apart in one
+    recording. It changes nothing else.
+    """
     t0 = time.perf_counter()
     sink = sink or NullSink()
-    sink.set_time(trial=trial)
+    # Every timeline from the trial's start: nothing of this trial lands at the previous
+    # trial's last iteration or sim_time.
+    shown = trial if recording_trial is None else recording_trial
+    sink.set_time(trial=shown, iteration=0, sim_time=0.0)
+    sink.log_text(
+        f"trial {shown}: {profile.name}, {config.optimiser}, trial {trial} (seed {config.seed})"
+    )
     scene = scene or build_scene(profile.body, SceneOptions(jacket=config.jacket))
     offset = grip_offset(scene)
     kin = ArmKinematics(profile)
@@ -342,6 +355,7 @@ def run_trial(
                 continue
             blocked = plan.blocked or _out_of_jacket_reach(rig, side, plan, config)
             if blocked is not None:
+                sink.set_time(iteration=0)  # not the other arm's last iteration
                 sink.set_context(side=side)
                 sink.log_path("truth", truth)
                 sink.log_path("initial", plan.initial_path)

@@ -28,6 +28,15 @@ INFINITE_PLANE_HALF = 5.0
 # How long connect waits for a TCP answer before giving up (the SDK itself would retry
 # silently for seconds and only fail at the first flush).
 CONNECT_TIMEOUT = 2.0
+# The port the SDK connects to when the URL names none, whatever the scheme (connect_grpc's
+# default URL is rerun+http://127.0.0.1:9876/proxy; rerun+http://host/proxy goes to 9876 too).
+DEFAULT_PORT = 9876
+# In a recording of several trials each trial's run_time starts this long after the end of
+# the one before (s), so the trials follow one another on one time axis.
+TRIAL_GAP = 1.0
+# The arms the default layout has perception views for (scene.robot.SIDES; not imported:
+# that module pulls in the IK).
+LAYOUT_SIDES = ("right", "left")
 # close() waits at most this long for a viewer to take the remaining data.
 FLUSH_TIMEOUT = 10.0
 # Body poses are buffered and sent as columns, this many frames at a time: one rr.log per
@@ -65,7 +74,10 @@ def body_entity(name: str, body_id: int) -> str:
 
 
 def blueprint() -> rrb.Blueprint:
-    """The layout a recording opens with: scene + signals, perception, synthetic, log."""
+    """The layout a recording opens with: scene + signals, perception, synthetic, log.
+
+    It opens on ``run_time``: the simulated time, continued across the trials of a run.
+    """
     signals = rrb.Vertical(
         rrb.TimeSeriesView(origin="signals/force", name="wrist force (N)"),
         rrb.TimeSeriesView(origin="signals/person_force", name="person force (N)"),
@@ -80,19 +92,27 @@ def blueprint() -> rrb.Blueprint:
         signals,
         column_shares=[3, 2],
     )
-    perception = rrb.Horizontal(
-        rrb.Spatial2DView(origin="perception/depth", name="depth"),
-        rrb.Spatial2DView(origin="perception/labels", name="labels"),
-        rrb.Spatial3DView(origin="world/perception", name="joints and GMM"),
+    # One row per arm: each arm is perceived at its own start pose, with its own GMM.
+    perception = rrb.Vertical(
+        *(
+            rrb.Horizontal(
+                rrb.Spatial2DView(origin=f"perception/{side}/depth", name=f"{side} depth"),
+                rrb.Spatial2DView(origin=f"perception/{side}/labels", name=f"{side} labels"),
+                rrb.Spatial3DView(
+                    origin="world",
+                    contents=f"$origin/perception/{side}/**",
+                    name=f"{side} joints and GMM",
+                ),
+            )
+            for side in LAYOUT_SIDES
+        ),
         name="perception",
     )
     synthetic = rrb.Horizontal(
         rrb.Spatial2DView(origin="synthetic", name="synthetic paths"),
-        rrb.TimeSeriesView(
-            origin="synthetic",
-            contents="synthetic/**/energy",
-            name="synthetic energy",
-        ),
+        # A query takes `**` only as a trailing `/**`; a time-series view draws only the
+        # Scalars of the subtree, which are the energies.
+        rrb.TimeSeriesView(origin="synthetic", contents="$origin/**", name="synthetic energy"),
         name="synthetic",
     )
     return rrb.Blueprint(
@@ -101,17 +121,16 @@ def blueprint() -> rrb.Blueprint:
             rrb.TextLogView(origin="log", name="log"),
             row_shares=[5, 1],
         ),
-        rrb.TimePanel(timeline="sim_time"),
+        rrb.TimePanel(timeline="run_time"),
         collapse_panels=True,
     )
 
 
 def _check_listening(url: str) -> None:
     parts = urlsplit(url)
-    default_port = 80 if parts.scheme == "rerun+http" else 443
     host = parts.hostname or "127.0.0.1"
     try:
-        port = parts.port or default_port
+        port = parts.port or DEFAULT_PORT
         with socket.create_connection((host, port), timeout=CONNECT_TIMEOUT):
             pass
     except (OSError, ValueError) as err:
@@ -119,6 +138,11 @@ def _check_listening(url: str) -> None:
             f"rerun: no viewer answers at {url} ({err}); start one with `rerun` "
             "(it listens on rerun+http://127.0.0.1:9876/proxy) or use --rerun save FILE.rrd"
         ) from None
+
+
+def _first_line(err: BaseException, fallback: str) -> str:
+    text = str(err).strip()
+    return text.splitlines()[0] if text else fallback
 
 
 def _rgba(model: mujoco.MjModel, geom: int) -> np.ndarray:
@@ -195,25 +219,37 @@ class RerunSink:
         self._side: str | None = None
         self._method: str | None = None
         self._bodies: dict[int, str] = {}  # body id -> entity, for bodies that move
-        self._fixed: dict[int, str] = {}  # welded to the world: logged once, static
+        self._fixed: dict[int, str] = {}  # welded to the world: one pose per log_model
+        self._fixed_static = True  # ... static like the geometry (see log_model)
         self._styled: set[str] = set()
         self._closed = False
         self._times: dict[str, float] = {}  # the sticky timelines, mirrored for send_columns
         self._frames: list[tuple[dict[str, float], np.ndarray, np.ndarray]] = []
+        self._run_offset = 0.0  # run_time at which the current trial's sim_time 0 lies
+        self._run_end = 0.0  # the largest run_time logged so far
+        # Detections at one time point, sent as one batch: separate logs with the same
+        # timeline values would leave only the last visible (latest-at).
+        self._detections: list[tuple[np.ndarray, np.ndarray, float]] = []
+        self._detections_entity = ""
         bp = blueprint()
         if target.mode == "spawn":
             try:
                 self._rec.spawn(default_blueprint=bp)
             except RuntimeError as err:
-                first = str(err).strip().splitlines()[0] if str(err).strip() else "spawn failed"
+                why = _first_line(err, "spawn failed")
                 raise RecordingError(
-                    f"rerun: cannot spawn the viewer ({first}); the `rerun` command comes with "
+                    f"rerun: cannot spawn the viewer ({why}); the `rerun` command comes with "
                     "`pip install rerun-sdk==0.41.*`: activate that environment so `rerun` is on "
                     "PATH, or use --rerun save FILE.rrd and open it later with `rerun FILE.rrd`"
                 ) from None
         elif target.mode == "save":
             assert target.location is not None
-            self._rec.save(target.location, default_blueprint=bp)
+            try:
+                self._rec.save(target.location, default_blueprint=bp)
+            except RuntimeError as err:
+                raise RecordingError(
+                    f"rerun: cannot save to {target.location!r} ({_first_line(err, 'save failed')})"
+                ) from None
         elif target.mode == "connect":
             assert target.location is not None
             _check_listening(target.location)
@@ -236,18 +272,43 @@ class RerunSink:
         sim_time: float | None = None,
         pair: int | None = None,
     ) -> None:
-        for name, value in (("trial", trial), ("iteration", iteration), ("pair", pair)):
-            if value is not None:
-                self._rec.set_time(name, sequence=int(value))
-                self._times[name] = int(value)
+        """Set the given timelines; ``run_time`` follows ``sim_time`` and ``trial``.
+
+        ``run_time`` is ``sim_time`` plus the current trial's offset: a trial value other than
+        the current one starts a new trial, whose offset is TRIAL_GAP after the largest
+        run_time so far (its run_time is that offset until its sim_time is given).
+        """
+        new: dict[str, float] = {}
+        for name, given in (("trial", trial), ("iteration", iteration), ("pair", pair)):
+            if given is not None:
+                new[name] = int(given)
         if sim_time is not None:
-            self._rec.set_time("sim_time", duration=float(sim_time))
-            self._times["sim_time"] = float(sim_time)
+            new["sim_time"] = float(sim_time)
+        if "trial" in new and "trial" in self._times and new["trial"] != self._times["trial"]:
+            self._run_offset = self._run_end + TRIAL_GAP
+            new["run_time"] = self._run_offset + new.get("sim_time", 0.0)
+        elif "sim_time" in new:
+            new["run_time"] = self._run_offset + new["sim_time"]
+        if all(self._times.get(name) == value for name, value in new.items()):
+            return
+        self._flush_detections()  # they belong to the time point being left
+        for name, value in new.items():
+            if name in _SEQUENCE_TIMELINES:
+                self._rec.set_time(name, sequence=int(value))
+            else:
+                self._rec.set_time(name, duration=float(value))
+            self._times[name] = value
+        self._run_end = max(self._run_end, self._times.get("run_time", 0.0))
 
     def set_context(self, *, side: str | None = None, method: str | None = None) -> None:
         """Set both segments; ``None`` removes a segment from the paths."""
+        self._flush_detections()
         self._side = entity_part(side) if side else None
         self._method = entity_part(method) if method else None
+
+    def _untimed(self) -> bool:
+        """No timeline set yet: what is logged now is static (a recording of one scene)."""
+        return not self._times
 
     def _scoped(self, base: str, *leaf: str) -> str:
         return "/".join([base, *(p for p in (self._method, self._side) if p), *leaf])
@@ -263,7 +324,10 @@ class RerunSink:
     def log_model(
         self, model: mujoco.MjModel, *, skip_prefixes: Sequence[str] = ("jacket/",)
     ) -> None:
+        """The geometry: static before any timeline is set, else on the current timelines
+        (so each trial of a run keeps its own scene: users differ in body shape)."""
         self._rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        static = self._untimed()
         names = [model.body(b).name for b in range(model.nbody)]
         entities = {b: body_entity(names[b], b) for b in range(1, model.nbody)}
         entities[0] = "world/static"
@@ -275,6 +339,7 @@ class RerunSink:
                 entities[b] = path + "/self"
         self._flush_state()
         self._bodies, self._fixed = {}, {}
+        self._fixed_static = static
         for b in range(model.nbody):
             if any(names[b].startswith(p) for p in skip_prefixes):
                 continue
@@ -289,7 +354,7 @@ class RerunSink:
                 pose = rr.Transform3D(
                     translation=model.geom_pos[geom], quaternion=_quat_xyzw(model.geom_quat[geom])
                 )
-                self._rec.log(entity, pose, shape, static=True)
+                self._rec.log(entity, pose, shape, static=static)
                 logged += 1
             if logged and b > 0:
                 fixed = model.body_weldid[b] == 0 and model.body_mocapid[b] < 0
@@ -298,9 +363,10 @@ class RerunSink:
     def log_state(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Buffer this frame's body poses; they are sent every STATE_BATCH frames and on close."""
         if self._fixed:
+            # Once per log_model, static if its geometry is (see log_model).
             for b, entity in self._fixed.items():
                 pose = rr.Transform3D(translation=data.xpos[b], mat3x3=data.xmat[b].reshape(3, 3))
-                self._rec.log(entity, pose, static=True)
+                self._rec.log(entity, pose, static=self._fixed_static)
             self._fixed = {}
         if not self._bodies:
             return
@@ -359,19 +425,35 @@ class RerunSink:
         parts: list[rr.AsComponents] = [rr.LineStrips3D([pts], colors=[color], radii=[0.003])]
         if kind == "current":
             parts.append(rr.Points3D(pts, colors=[color], radii=[0.008]))
-        self._rec.log(entity, *parts, static=kind == "truth")
+        # The ground truth is static only in a recording without timelines: a run's trials
+        # (and a trial's arms) each keep their own.
+        self._rec.log(entity, *parts, static=kind == "truth" and self._untimed())
 
     def log_detection(self, point: np.ndarray, force: np.ndarray, magnitude: float) -> None:
+        """Buffered: the detections of one time point go out as one batch when a timeline or
+        the context changes, or on close."""
+        entity = self._scoped("world/detections")
+        if entity != self._detections_entity:
+            self._flush_detections()
+            self._detections_entity = entity
         origin = np.asarray(point, dtype=float).reshape(3)
         vector = np.asarray(force, dtype=float).reshape(3) * ARROW_SCALE
+        self._detections.append((origin, vector, float(magnitude)))
+
+    def _flush_detections(self) -> None:
+        if not self._detections:
+            return
+        batch, self._detections = self._detections, []
+        origins = np.array([o for o, _, _ in batch])
+        red = [(255, 0, 0)]
         self._rec.log(
-            self._scoped("world/detections"),
-            rr.Points3D([origin], colors=[(255, 0, 0)], radii=[0.012]),
+            self._detections_entity,
+            rr.Points3D(origins, colors=red, radii=[0.012]),
             rr.Arrows3D(
-                origins=[origin],
-                vectors=[vector],
-                colors=[(255, 0, 0)],
-                labels=[f"{magnitude:.1f} N"],
+                origins=origins,
+                vectors=np.array([v for _, v, _ in batch]),
+                colors=red,
+                labels=[f"{m:.1f} N" for _, _, m in batch],
             ),
         )
 
@@ -423,21 +505,27 @@ class RerunSink:
         start: np.ndarray,
         label_names: Sequence[str] | None = None,
     ) -> None:
-        if "perception/labels" not in self._styled:
-            self._styled.add("perception/labels")
+        """One arm's perception under ``perception/(ctx)`` and ``world/perception/(ctx)``."""
+        # The class names sit on the common parent, so every arm's label image finds them.
+        if "perception" not in self._styled:
+            self._styled.add("perception")
             names = list(label_names or [])
             infos = [
                 rr.AnnotationInfo(id=i, label=names[i] if i < len(names) else f"part_{i}")
                 for i in range(int(n_labels))
             ]
-            self._rec.log("perception/labels", rr.AnnotationContext(infos), static=True)
-        self._rec.log("perception/depth", rr.DepthImage(np.asarray(depth, np.float32), meter=1.0))
+            self._rec.log("perception", rr.AnnotationContext(infos), static=True)
         self._rec.log(
-            "perception/labels", rr.SegmentationImage(np.asarray(labels).astype(np.uint16))
+            self._scoped("perception", "depth"),
+            rr.DepthImage(np.asarray(depth, np.float32), meter=1.0),
+        )
+        self._rec.log(
+            self._scoped("perception", "labels"),
+            rr.SegmentationImage(np.asarray(labels).astype(np.uint16)),
         )
         for entity, joints, color in (
-            ("world/perception/joints_detected", detected, (255, 60, 60)),
-            ("world/perception/joints_true", truth, (60, 200, 60)),
+            (self._scoped("world/perception", "joints_detected"), detected, (255, 60, 60)),
+            (self._scoped("world/perception", "joints_true"), truth, (60, 200, 60)),
         ):
             if joints:
                 self._rec.log(
@@ -451,7 +539,7 @@ class RerunSink:
                 )
         self._log_gmm(np.asarray(gmm_means, float), np.asarray(gmm_covariances, float))
         self._rec.log(
-            "world/perception/start",
+            self._scoped("world/perception", "start"),
             rr.Points3D([np.asarray(start, float).reshape(3)], colors=[(0, 0, 0)], radii=[0.02]),
         )
 
@@ -469,7 +557,7 @@ class RerunSink:
             half_sizes.append(2.0 * np.sqrt(np.clip(values, 0.0, None)))
             quats.append(_quat_xyzw(quat))
         self._rec.log(
-            "world/perception/gmm",
+            self._scoped("world/perception", "gmm"),
             rr.Ellipsoids3D(
                 centers=means.reshape(-1, 3),
                 half_sizes=half_sizes,
@@ -525,6 +613,7 @@ class RerunSink:
         if self._closed:
             return
         self._closed = True
+        self._flush_detections()
         self._flush_state()
         try:
             self._rec.flush(timeout_sec=FLUSH_TIMEOUT)

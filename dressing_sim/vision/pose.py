@@ -84,6 +84,10 @@ class PoseEstimate:
     """side -> joint -> confidence in [0, 1] (see the module docstring)."""
     occluded: list[str] = field(default_factory=list)
     """"<side>_<joint>" of every joint reported None."""
+    labels: IntArray | None = field(default=None, compare=False, repr=False)
+    """(H, W) per-pixel classes (``PART_NAMES`` indices) the joints were estimated from: the
+    forest's prediction for :meth:`PoseEstimator.estimate`. Kept for showing (recordings);
+    not part of the estimate's value (``==`` ignores it)."""
 
     def position(self, side: str, joint: str) -> FloatArray | None:
         return self.joints[side][joint]
@@ -220,7 +224,7 @@ def estimate_pose(frame: DepthFrame, labels: IntArray) -> PoseEstimate:
                 occluded.append(f"{side}_{j}")
         joints[side] = pos
         confidence[side] = conf
-    return PoseEstimate(joints=joints, confidence=confidence, occluded=occluded)
+    return PoseEstimate(joints=joints, confidence=confidence, occluded=occluded, labels=labels)
 
 
 def fit_joint_offsets(items: Iterable[LabelledFrame]) -> dict[str, tuple[float, float, float]]:
