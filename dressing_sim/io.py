@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -74,6 +75,18 @@ def _plain(value: object) -> Any:
 
 def write_json_atomic(path: Path, payload: Any, *, indent: int | None = 2) -> None:
     write_text_atomic(path, json.dumps(payload, indent=indent, default=_plain) + "\n")
+
+
+def finite_or_null(payload: Any) -> Any:
+    """``payload`` with every NaN or infinite float as None: strict JSON (jq, browsers) has no
+    NaN, which ``json.dumps`` writes by default."""
+    if isinstance(payload, float):
+        return payload if math.isfinite(payload) else None
+    if isinstance(payload, dict):
+        return {k: finite_or_null(v) for k, v in payload.items()}
+    if isinstance(payload, list | tuple):
+        return [finite_or_null(v) for v in payload]
+    return payload
 
 
 def json_plain(payload: Any) -> Any:

@@ -87,6 +87,41 @@ def test_a_resume_after_a_torn_line_appends_on_a_new_line(
     assert [r["trial"] for r in read_trials(path)] == [0, 1]
 
 
+def test_a_fresh_run_leaves_nothing_of_the_last_one_beside_its_records(
+    tmp_path: Path, records: list[dict[str, Any]], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import dressing_sim.dressing.experiment as experiment
+
+    def fake_trial(profile: Any, config: TrialConfig, *, trial: int, sink: Any = None) -> Any:
+        raise KeyboardInterrupt  # a run stopped before its first trial ends
+
+    monkeypatch.setattr(experiment, "run_trial", fake_trial)
+    for name in ("trials.jsonl", *experiment.SUMMARY_FILES):
+        (tmp_path / name).write_text("the last run's")
+    (tmp_path / "config.json").write_text("{}")
+    with pytest.raises(KeyboardInterrupt):
+        run_trials([builtin_user("user1")], [FAST], 1, tmp_path, jobs=1)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["config.json"]
+
+
+def test_the_summary_file_is_strict_json(records: list[dict[str, Any]], tmp_path: Path) -> None:
+    from dressing_sim.dressing.experiment import write_summary
+    from dressing_sim.io import finite_or_null
+
+    assert finite_or_null({"a": [math.nan, 1.0, (math.inf, 2)], "b": "x"}) == {
+        "a": [None, 1.0, [None, 2]],
+        "b": "x",
+    }
+    # An arm that never ran (no optimised arm in its group) has NaN means.
+    unrun = [{**r, "arms": []} for r in records]
+    write_summary(unrun, tmp_path, "Table II")
+
+    def refuse(name: str) -> None:
+        raise AssertionError(f"summary.json holds {name}")
+
+    json.loads((tmp_path / "summary.json").read_text(), parse_constant=refuse)
+
+
 @pytest.mark.parametrize(
     ("kwargs", "field"),
     [

@@ -29,6 +29,7 @@ from dressing_sim.errors import ConfigError, DatasetError
 from dressing_sim.io import (
     append_jsonl,
     ensure_dir,
+    finite_or_null,
     json_diff,
     save_figure,
     write_json_atomic,
@@ -48,6 +49,8 @@ PAPER_TABLE_II: dict[str, dict[str, tuple[float, float]]] = {
     "user6": {"iterations": (2.6, 0.55), "time": (48.35, 18.52), "energy": (21.31, 12.45)},
 }
 TRIALS_FILE = "trials.jsonl"
+SUMMARY_FILES = ("table2.md", "summary.json", "energy_curves.png", "paths.png")
+"""What :func:`write_summary` writes from the records; a fresh run deletes the old ones."""
 
 # Trials run in fresh interpreters: forking a process that already runs threads (BLAS,
 # rerun, a test runner) can deadlock the children.
@@ -212,8 +215,9 @@ def run_trials(
     out = ensure_dir(out)
     path = out / TRIALS_FILE
     done = check_resume(out, profiles, configs, trials) if resume else []
-    if not resume and path.exists():
-        path.unlink()
+    if not resume:  # nothing of an earlier run may sit beside this one's records
+        for stale in (TRIALS_FILE, *SUMMARY_FILES):
+            (out / stale).unlink(missing_ok=True)
     keys = {trial_key(r) for r in done}
     todo = [
         (profile, config, t)
@@ -384,15 +388,17 @@ def plot_energy_curves(records: Sequence[dict[str, Any]], path: Path) -> None:
 def write_summary(records: Sequence[dict[str, Any]], out: Path, title: str) -> str:
     summary = summarise(records)
     table = table_ii(summary)
+    table_file, summary_file, curves_file, paths_file = SUMMARY_FILES
     write_text_atomic(
-        out / "table2.md",
+        out / table_file,
         f"# {title}\n\nOurs (simulation) beside Gao et al. (IROS 2016, real Baxter). Mean (std) "
         "over trials. Iterations are per arm; time is our wall time for both arms.\n\n" + table,
     )
-    write_json_atomic(out / "summary.json", summary)
+    # A group with no optimised arm has NaN means: null in the file.
+    write_json_atomic(out / summary_file, finite_or_null(summary))
     if records:
-        plot_energy_curves(records, out / "energy_curves.png")
-        plot_path_iterations(records, out / "paths.png")
+        plot_energy_curves(records, out / curves_file)
+        plot_path_iterations(records, out / paths_file)
     return table
 
 
