@@ -175,7 +175,7 @@ def test_the_cli_defaults_are_the_trial_defaults() -> None:
         (["experiment", "--users", "user1", "--trials", "0"], "trials"),
         (["dress", "--rerun", "save", "x.txt"], "rerun"),
         (["dress", "--user-file", "/nonexistent/u.toml"], "user_file"),
-        (["experiment", "--users", "user1", "ghost"], "user: unknown value 'ghost'"),
+        (["experiment", "--users", "user1", "ghost"], "users: unknown value 'ghost'"),
         (
             ["experiment", "--compare-optimisers", "--rule-rates", "newton=0.1"],
             "rule_rates: unknown value 'newton'; valid values are: sgd, momentum",
