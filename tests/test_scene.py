@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+from typing import Any
+
 import mujoco
 import numpy as np
 import pytest
 
-from dressing_sim.errors import ConfigError, InvalidName
+from dressing_sim.errors import ConfigError, InvalidName, ModelError
 from dressing_sim.scene.compose import DressingScene, SceneOptions, build_scene
 from dressing_sim.scene.human import HumanBody
 from dressing_sim.scene.robot import SIDES
@@ -152,6 +155,22 @@ def test_bad_scene_options_name_the_field() -> None:
     SceneOptions(timestep=0.003, cloth="elastic").jacket_options()
     for timestep in (2.5e-4, 0.002):
         SceneOptions(timestep=timestep).jacket_options()
+
+
+def test_a_holding_pose_off_in_position_or_orientation_is_refused(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from dressing_sim.scene import compose
+
+    solve = compose.solve_arm_pose
+    for errors in ({"position_error": 2e-3}, {"orientation_error": 0.05}):
+
+        def off(*args: Any, errors: dict[str, float] = errors, **kwargs: Any) -> Any:
+            return replace(solve(*args, **kwargs), **errors)
+
+        monkeypatch.setattr(compose, "solve_arm_pose", off)
+        with pytest.raises(ModelError, match="cannot reach the jacket's holding points"):
+            build_scene(options=SceneOptions(jacket="coarse"))
 
 
 def test_scene_helpers_refuse_bad_arguments(coarse: DressingScene) -> None:

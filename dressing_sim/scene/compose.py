@@ -204,10 +204,11 @@ def build_scene(
     targets = {"right": shoulders[0], "left": shoulders[1]}
     robot_model = load_baxter_spec().compile()
     pose = solve_arm_pose(targets, model=robot_model)
-    if pose.position_error > 1e-3:
+    if pose.position_error > 1e-3 or pose.orientation_error > 1e-2:
+        # The grip sites are placed from this pose: a tilted gripper would hold the patch askew.
         raise ModelError(
             "the robot cannot reach the jacket's holding points "
-            f"(error {pose.position_error:.3f} m)"
+            f"(error {pose.position_error:.3f} m, {pose.orientation_error:.3f} rad)"
         )
 
     # Robot-only FK at the holding pose gives each patch vertex's offset in its gripper frame.
