@@ -219,8 +219,7 @@ class BenchVision:
     def run(self) -> int:
         from dressing_sim.vision.bench import run_bench
 
-        integer("runs", self.runs, 1)
-        run_bench(runs=self.runs, busy=self.busy)
+        run_bench(runs=self.runs, busy=self.busy)  # checks runs before building anything
         return 0
 
 
@@ -508,7 +507,14 @@ def _run_and_summarise(
     title: str,
 ) -> list[dict[str, Any]]:
     """Run the trials with a progress bar, close the recording, print and write the summary."""
-    from dressing_sim.dressing.experiment import progress_bar, run_trials, write_summary
+    from dressing_sim.dressing.experiment import (
+        PLOT_FILES,
+        SUMMARY_FILES,
+        TRIALS_FILE,
+        progress_bar,
+        run_trials,
+        write_summary,
+    )
 
     try:
         with progress_bar(len(profiles) * len(configs) * trials, title) as bar:
@@ -526,11 +532,9 @@ def _run_and_summarise(
         if sink is not None:
             sink.close()
     print(write_summary(records, out, title), end="")
-    # write_summary draws the plots only from records; trials.jsonl holds them.
-    written = ["config.json", "table2.md", "summary.json"]
-    if records:
-        written[:0] = ["trials.jsonl"]
-        written += ["energy_curves.png", "paths.png"]
+    # The records are in trials.jsonl, and write_summary plots only when there are some.
+    written = [TRIALS_FILE] if records else []
+    written += ["config.json", *SUMMARY_FILES, *(PLOT_FILES if records else ())]
     print(f"wrote {out}/{', '.join(written)}")
     return records
 

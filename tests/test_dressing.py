@@ -96,7 +96,7 @@ def test_a_fresh_run_leaves_nothing_of_the_last_one_beside_its_records(
         raise KeyboardInterrupt  # a run stopped before its first trial ends
 
     monkeypatch.setattr(experiment, "run_trial", fake_trial)
-    for name in ("trials.jsonl", *experiment.SUMMARY_FILES):
+    for name in ("trials.jsonl", *experiment.SUMMARY_FILES, *experiment.PLOT_FILES):
         (tmp_path / name).write_text("the last run's")
     (tmp_path / "config.json").write_text("{}")
     with pytest.raises(KeyboardInterrupt):

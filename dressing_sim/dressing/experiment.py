@@ -49,8 +49,10 @@ PAPER_TABLE_II: dict[str, dict[str, tuple[float, float]]] = {
     "user6": {"iterations": (2.6, 0.55), "time": (48.35, 18.52), "energy": (21.31, 12.45)},
 }
 TRIALS_FILE = "trials.jsonl"
-SUMMARY_FILES = ("table2.md", "summary.json", "energy_curves.png", "paths.png")
-"""What :func:`write_summary` writes from the records; a fresh run deletes the old ones."""
+SUMMARY_FILES = ("table2.md", "summary.json")
+PLOT_FILES = ("energy_curves.png", "paths.png")
+"""What :func:`write_summary` writes (the plots only when there are records); a fresh run
+deletes the old ones."""
 
 # Trials run in fresh interpreters: forking a process that already runs threads (BLAS,
 # rerun, a test runner) can deadlock the children.
@@ -216,7 +218,7 @@ def run_trials(
     path = out / TRIALS_FILE
     done = check_resume(out, profiles, configs, trials) if resume else []
     if not resume:  # nothing of an earlier run may sit beside this one's records
-        for stale in (TRIALS_FILE, *SUMMARY_FILES):
+        for stale in (TRIALS_FILE, *SUMMARY_FILES, *PLOT_FILES):
             (out / stale).unlink(missing_ok=True)
     keys = {trial_key(r) for r in done}
     todo = [
@@ -388,7 +390,7 @@ def plot_energy_curves(records: Sequence[dict[str, Any]], path: Path) -> None:
 def write_summary(records: Sequence[dict[str, Any]], out: Path, title: str) -> str:
     summary = summarise(records)
     table = table_ii(summary)
-    table_file, summary_file, curves_file, paths_file = SUMMARY_FILES
+    (table_file, summary_file), (curves_file, paths_file) = SUMMARY_FILES, PLOT_FILES
     write_text_atomic(
         out / table_file,
         f"# {title}\n\nOurs (simulation) beside Gao et al. (IROS 2016, real Baxter). Mean (std) "

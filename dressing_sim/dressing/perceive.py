@@ -36,6 +36,7 @@ from dressing_sim.scene.human import ARM_JOINTS, arm_pose_to_qpos, set_arm_pose
 from dressing_sim.scene.robot import SIDES, solve_arm_pose
 from dressing_sim.users import UserProfile
 from dressing_sim.vision.movement import MovementSpace, choose_start, fit_movement_space
+from dressing_sim.vision.parts import PART_NAMES
 
 #: Hand poses sampled per arm for the movement space.
 N_SAMPLES = 60
@@ -219,8 +220,6 @@ def perceive(
             "joint_error": {lm: float(np.linalg.norm(marks[lm] - truth[lm])) for lm in LANDMARKS},
         }
         if eyes.last_frame is not None and not isinstance(sink, NullSink):
-            from dressing_sim.vision import PART_NAMES
-
             # Under perception/<side>: each arm has its own image, joints and GMM. Perception
             # comes before any physics, so both arms' are stamped at the trial's start.
             sink.set_time(iteration=0, sim_time=0.0)
