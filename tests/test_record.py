@@ -24,6 +24,7 @@ from dressing_sim.record import (
     open_sink,
     parse_rerun_target,
 )
+from dressing_sim.record.rerun_sink import TRIAL_GAP
 
 SCENE_XML = """
 <mujoco>
@@ -499,7 +500,9 @@ def test_detections_of_one_iteration_are_one_batch(tmp_path: Path) -> None:
     sink.log_detection(np.array([0.9, 0, 1]), np.array([0, 0, -3.0]), 3.0)
     sink.close()
     batches = _read(out)
-    right = batches["/world/detections/right"]
+    right = [
+        b for b in batches["/world/detections/right"] if "Clear:is_recursive" not in b.schema.names
+    ]
     assert _rows(right, "iteration") == [1, 2]
     labels = _rows(right, "Arrows3D:labels")
     assert labels == [["1.0 N", "2.0 N", "3.0 N", "9.0 N"], ["2.0 N"]]
@@ -507,6 +510,50 @@ def test_detections_of_one_iteration_are_one_batch(tmp_path: Path) -> None:
     assert len(points[0]) == 4 and len(_rows(right, "Arrows3D:vectors")[0]) == 4
     np.testing.assert_allclose(_rows(right, "Arrows3D:vectors")[1], [[0, 0, -0.02]])
     assert _rows(batches["/world/detections/left"], "Arrows3D:labels") == [["3.0 N"]]
+
+
+def _shown_detections(batches: list[Any], at: float) -> list[str]:
+    """The detection labels the viewer shows at run_time ``at`` (s): rerun's latest-at, the
+    latest row at or before it, the later-logged row winning a tie; a Clear shows none."""
+    rows: list[tuple[float, bytes, list[str]]] = []
+    for b in batches:
+        times = _seconds(b.column("run_time").to_pylist())
+        ids = b.column("rerun.controls.RowId").to_pylist()
+        has = "Arrows3D:labels" in b.schema.names
+        labels = b.column("Arrows3D:labels").to_pylist() if has else [[] for _ in times]
+        rows += zip(times, ids, labels, strict=True)
+    before = [r for r in rows if r[0] <= at]
+    return max(before, key=lambda r: (r[0], r[1]))[2] if before else []
+
+
+def test_an_iteration_without_detections_shows_none(tmp_path: Path) -> None:
+    out = tmp_path / "stale.rrd"
+    sink = open_sink(RerunTarget("save", str(out)))
+    sink.set_time(trial=0, iteration=0, sim_time=0.0)
+    for side, start in (("right", 0.0), ("left", 20.0)):
+        sink.set_context(side=side)
+        sink.set_time(iteration=0)
+        sink.set_time(iteration=1, sim_time=start + 5.0)
+        sink.log_detection(np.array([0.5, 0, 1]), np.array([0, 0, -6.0]), 6.0)
+        sink.set_time(iteration=2, sim_time=start + 9.0)  # met nothing
+        sink.set_time(iteration=3, sim_time=start + 12.0)
+        sink.log_detection(np.array([0.5, 0, 1]), np.array([0, 0, -7.0]), 7.0)
+    sink.set_time(trial=1, iteration=0, sim_time=0.0)  # run_time 32 s + the trial gap
+    sink.close()
+    batches = _read(out)
+    right = batches["/world/detections/right"]
+    left = batches["/world/detections/left"]
+    # Iteration 2 shows nothing, not iteration 1's; the left arm leaves the right's alone.
+    assert [_shown_detections(right, t) for t in (5, 10, 13, 30)] == [
+        ["6.0 N"],
+        [],
+        ["7.0 N"],
+        ["7.0 N"],
+    ]
+    assert [_shown_detections(left, t) for t in (13, 25, 30, 32)] == [[], ["6.0 N"], [], ["7.0 N"]]
+    # A new trial clears both.
+    later = 32.0 + TRIAL_GAP
+    assert _shown_detections(right, later) == [] and _shown_detections(left, later) == []
 
 
 def test_trials_of_one_recording_keep_their_own_scene_and_truth(tmp_path: Path) -> None:

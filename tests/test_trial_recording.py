@@ -76,8 +76,15 @@ def test_trial_recording_matches_record(recorded: tuple[dict[str, Any], Path]) -
         assert iterations == list(range(1, arm["iterations"] + 1))
         assert values == arm["energies"]
         # One batch of detections per iteration, every detection in it.
-        detections = batches.get(f"/world/detections/{side}", [])
+        logged = batches.get(f"/world/detections/{side}", [])
+        detections = [b for b in logged if "Arrows3D:labels" in b.schema.names]
         shown = _rows(detections, "iteration")
+        # An iteration that met nothing, after one that met something, is cleared.
+        cleared = set(
+            _rows([b for b in logged if "Clear:is_recursive" in b.schema.names], "iteration")
+        )
+        quiet = set(range(1, arm["iterations"] + 1)) - set(shown)
+        assert {t for t in quiet if shown and t > min(shown)} <= cleared
         assert len(shown) == len(set(shown))
         assert sorted(shown) == sorted({d["iteration"] for d in arm["detections"]})
         assert sum(len(row) for row in _rows(detections, "Arrows3D:labels")) == len(

@@ -355,8 +355,8 @@ def run_trial(
                 continue
             blocked = plan.blocked or _out_of_jacket_reach(rig, side, plan, config)
             if blocked is not None:
-                sink.set_time(iteration=0)  # not the other arm's last iteration
                 sink.set_context(side=side)
+                sink.set_time(iteration=0)  # not the other arm's last iteration
                 sink.log_path("truth", truth)
                 sink.log_path("initial", plan.initial_path)
                 sink.log_text(f"{side} arm unreachable: {blocked}", level="WARN")
@@ -512,8 +512,9 @@ def _dress_arm(
     scene = rig.scene
     rig.set_active(side)
     rig.peaks.reset()
-    sink.set_time(iteration=0)
+    # The context first: iteration 0 then clears this arm's, not the other arm's, detections.
     sink.set_context(side=side)
+    sink.set_time(iteration=0)
     sink.log_path("truth", truth)
     sink.log_path("initial", plan.initial_path)
     executed: list[list[list[float]]] = []

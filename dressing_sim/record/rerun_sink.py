@@ -231,6 +231,10 @@ class RerunSink:
         # timeline values would leave only the last visible (latest-at).
         self._detections: list[tuple[np.ndarray, np.ndarray, float]] = []
         self._detections_entity = ""
+        # Detections entity -> the iteration whose batch it shows. A context entering another
+        # iteration, or a new trial, clears it: else latest-at keeps showing an earlier
+        # iteration's detections through iterations that met none.
+        self._shown: dict[str, float | None] = {}
         bp = blueprint()
         if target.mode == "spawn":
             try:
@@ -292,6 +296,7 @@ class RerunSink:
         if all(self._times.get(name) == value for name, value in new.items()):
             return
         self._flush_detections()  # they belong to the time point being left
+        new_trial = "trial" in new and new["trial"] != self._times.get("trial")
         for name, value in new.items():
             if name in _SEQUENCE_TIMELINES:
                 self._rec.set_time(name, sequence=int(value))
@@ -299,12 +304,25 @@ class RerunSink:
                 self._rec.set_time(name, duration=float(value))
             self._times[name] = value
         self._run_end = max(self._run_end, self._times.get("run_time", 0.0))
+        self._clear_stale_detections(every=new_trial)
+
+    def _clear_stale_detections(self, *, every: bool = False) -> None:
+        """Clear the current context's detections if they are another iteration's (``every``:
+        all contexts' detections, at a new trial). Logged at the new time point, before any
+        batch of its own, which then wins latest-at."""
+        iteration = self._times.get("iteration")
+        current = self._scoped("world/detections")
+        for entity, shown in list(self._shown.items()):
+            if every or (entity == current and shown != iteration):
+                self._rec.log(entity, rr.Clear(recursive=False))
+                del self._shown[entity]
 
     def set_context(self, *, side: str | None = None, method: str | None = None) -> None:
         """Set both segments; ``None`` removes a segment from the paths."""
         self._flush_detections()
         self._side = entity_part(side) if side else None
         self._method = entity_part(method) if method else None
+        self._clear_stale_detections()
 
     def _untimed(self) -> bool:
         """No timeline set yet: what is logged now is static (a recording of one scene)."""
@@ -456,6 +474,7 @@ class RerunSink:
                 labels=[f"{m:.1f} N" for _, _, m in batch],
             ),
         )
+        self._shown[self._detections_entity] = self._times.get("iteration")
 
     # --- signals ---------------------------------------------------------------------
 
