@@ -50,6 +50,7 @@ def test_table2_lists_each_builtin_user_once() -> None:
     # The section's own text, before its subsections (which hold the optimiser comparisons).
     section = text.split("## What the physics does", 1)[1].split("\n### ", 1)[0]
     tables = [rows for _, rows in _tables(section) if rows[0].startswith("| user | optimiser")]
-    assert len(tables) == 2, "Table II with the paper's test and with --detect rising"
+    # The paper's test and --detect rising on the AMD machine, the paper's test on the Intel one.
+    assert len(tables) == 3, "Table II: paper test, --detect rising, paper test on the Intel Xeon"
     for rows in tables:
         assert [_cells(r)[0] for r in rows[2:]] == sorted(USER_NAMES)
