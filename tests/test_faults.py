@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -145,3 +146,10 @@ def test_an_abort_after_a_detection_keeps_the_detection() -> None:
     assert arm["resistance_changes"][0] == kept[0]["magnitude"] > 0
     # The recording shows them too, at the iteration they belong to.
     assert sink.logged == [(1, d["magnitude"]) for d in kept]
+    # The message says what backing off pressed on the person, which the peaks include.
+    backed = re.search(
+        r"backing off, the force on the person peaked at ([0-9.]+) N \((\w+)\)", arm["message"]
+    )
+    assert backed is not None, arm["message"]
+    force, part = float(backed.group(1)), backed.group(2)
+    assert 0.0 < force <= round(arm["peak_person"][part], 1)

@@ -7,6 +7,7 @@ import numpy as np
 
 from dressing_sim.dressing.motion import MotionConfig, RobotIK, arm_collision_geoms
 from dressing_sim.dressing.person import PersonFollower
+from dressing_sim.dressing.rig import SafetyAbort
 from dressing_sim.dressing.trial import TrialConfig, grip_offset, make_rig
 from dressing_sim.scene.compose import SceneOptions, build_scene
 from dressing_sim.scene.human import SEGMENTS, SENSED_PARTS, SIDES
@@ -99,3 +100,20 @@ def test_no_ik_step_brings_a_collision_pair_inside_the_margin() -> None:
                 worst = max(worst, float((before - after)[inside].max()))
             before = after
     assert worst <= 1e-3
+
+
+def test_an_abort_says_what_the_back_off_pressed() -> None:
+    err = SafetyAbort("abort: windowed wrist force 1.1 N, largest force on the person 46.9 N")
+    assert err.backed_off("", 0.0) is err  # the gripper had not moved
+    below = err.backed_off("right_upper_arm", 63.4)
+    assert below.reason == "safety_abort"
+    assert str(below) == (
+        "safety_abort: abort: windowed wrist force 1.1 N, largest force on the person 46.9 N; "
+        "backing off, the force on the person peaked at 63.4 N (right_upper_arm)"
+    )
+    # The upper arm's ISO/TS 15066 quasi-static limit is 150 N, the face's (the head) 65 N.
+    assert str(err.backed_off("right_upper_arm", 150.0)).endswith(
+        "(right_upper_arm), at or above its ISO/TS 15066 limit (150 N)"
+    )
+    assert "ISO" not in str(err.backed_off("right_upper_arm", 149.9))
+    assert str(err.backed_off("head", 65.0)).endswith("limit (65 N)")

@@ -36,7 +36,13 @@ from dressing_sim.scene.compose import DressingScene
 from dressing_sim.scene.human import SEGMENTS
 from dressing_sim.scene.robot import SIDES
 from dressing_sim.sensing.force import ForceConfig, ForcePipeline, ForceSample, to_world
-from dressing_sim.sensing.safety import SafetyConfig, SafetyMonitor, Tier
+from dressing_sim.sensing.safety import (
+    ISO_QUASI_STATIC,
+    SafetyConfig,
+    SafetyMonitor,
+    Tier,
+    region_of,
+)
 
 _WARNING_NAMES = {
     int(v): k.removeprefix("mjWARN_")
@@ -49,7 +55,19 @@ class SafetyAbort(ProbeAborted):
     """The safety monitor stopped the motion (the abort tier was exceeded)."""
 
     def __init__(self, message: str) -> None:
+        self.detail = message
         super().__init__("safety_abort", message)
+
+    def backed_off(self, part: str, force: float) -> SafetyAbort:
+        """This abort, saying the largest force on the person while the gripper backed off
+        (N, on ``part``): backing off can press harder than the tick that aborted did."""
+        if not part:
+            return self
+        note = f"; backing off, the force on the person peaked at {force:.1f} N ({part})"
+        limit = ISO_QUASI_STATIC[region_of(part)]
+        if force >= limit:
+            note += f", at or above its ISO/TS 15066 limit ({limit:.0f} N)"
+        return SafetyAbort(self.detail + note)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -452,18 +470,21 @@ class DressingRig:
                 sample = self.tick()
                 if watch and self.force_config.exceeds(sample.F, limit):
                     return sample
-        except SafetyAbort:
-            self._back_off(start)
-            raise
+        except SafetyAbort as err:
+            raise err.backed_off(*self._back_off(start)) from None
         return None
 
-    def _back_off(self, start: np.ndarray) -> None:
-        """Retreat along the motion, unwatched, without letting a second abort escape."""
+    def _back_off(self, start: np.ndarray) -> tuple[str, float]:
+        """Retreat along the motion, unwatched, without letting a second abort escape.
+
+        Returns the largest force on the person meanwhile and its part (("", 0.0) if the
+        gripper had not moved)."""
+        worst = ("", 0.0)
         here = self.targets[self.active].copy()
         direction = start - here
         dist = float(np.linalg.norm(direction))
         if dist < 1e-9:
-            return
+            return worst
         back = here + direction * min(1.0, self.config.backoff / dist)
         n = max(1, math.ceil(min(dist, self.config.backoff) / self.motion.step))
         for k in range(1, n + 1):
@@ -471,7 +492,12 @@ class DressingRig:
             self.ik.step(self.targets)
             self._advance()
             # Not checked (it is already an abort) but counted: the peaks must include it.
-            self.peaks.note_person(self.person_forces())
+            forces = self.person_forces()
+            self.peaks.note_person(forces)
+            part = max(forces, key=lambda k: forces[k])
+            if forces[part] > worst[1]:
+                worst = (part, forces[part])
+        return worst
 
 
 def _owner(body: str) -> str:
