@@ -545,12 +545,16 @@ def _arm_notes(records: Sequence[dict[str, Any]]) -> str:
     for r in records:
         for arm in r.get("arms", []):
             if arm["termination"] not in ("converged", "t_max") and arm.get("message"):
-                lines.append(
-                    f"trial {r['trial']}, {arm['side']} arm: {arm['termination']}: {arm['message']}"
-                )
+                why = _why(arm["termination"], arm["message"])
+                lines.append(f"trial {r['trial']}, {arm['side']} arm: {why}")
         if not r.get("arms") and r.get("message"):
-            lines.append(f"trial {r['trial']}: {r['termination']}: {r['message']}")
+            lines.append(f"trial {r['trial']}: {_why(r['termination'], r['message'])}")
     return "".join(f"{line}\n" for line in lines)
+
+
+def _why(termination: str, message: str) -> str:
+    # A probe's abort message already starts with its reason ("safety_abort: ...").
+    return message if message.startswith(f"{termination}:") else f"{termination}: {message}"
 
 
 @dataclass(frozen=True, kw_only=True)

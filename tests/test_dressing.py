@@ -338,6 +338,16 @@ def test_dress_says_why_each_unfinished_arm_stopped(records: list[dict[str, Any]
     assert notes[0].startswith("trial 0, left arm: unreachable: ") and "jacket" in notes[0]
     failed = {"trial": 3, "termination": "perception_failed", "message": "hand not found"}
     assert _arm_notes([{**failed, "arms": []}]) == "trial 3: perception_failed: hand not found\n"
+    # A probe's message that starts with the reason does not say it twice.
+    aborted = {
+        "side": "right",
+        "termination": "safety_abort",
+        "message": "safety_abort: abort: 36 N",
+    }
+    assert (
+        _arm_notes([{"trial": 1, "arms": [aborted]}])
+        == "trial 1, right arm: safety_abort: abort: 36 N\n"
+    )
 
 
 def test_sustained_person_force_is_the_largest_windowed_mean() -> None:
