@@ -7,7 +7,7 @@ trained on: it was trained on seed 0), twice: with the robot at its holding pose
 robot's arms and the jacket moved over the person. Prints, per joint, the mean / max error of
 the joints vision reports (cm) and the share it reports rather than calls occluded, and the
 per-pixel accuracy of the body-part labels. :func:`dressing_sim.vision.evaluate` computes
-them. About a minute at the defaults.
+them. About 30 s at the defaults.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ COLUMNS = (
 
 
 def _percent(rate: float) -> str:
-    # Half up: a rate is a share of 40 images, so 21 of 40 is 53 %, not the half-even 52 %.
+    # Half up, as the README's table is written: 21 of 40 is 53 %, where format() gives 52 %.
     return f"{math.floor(100 * rate + 0.5):d} %"
 
 
