@@ -12,9 +12,20 @@ import pytest
 
 from dressing_sim.dressing.trial import TrialConfig, run_trial
 from dressing_sim.record.sink import RerunTarget, open_sink
+from dressing_sim.sensing.force import ForceConfig
 from dressing_sim.users import builtin_user
 
-CONFIG = TrialConfig(jacket="coarse", perception="truth", t_max=2)
+# user6 from 10 cm below its arm, the signed test: a trial that meets resistance and then an
+# iteration that meets none (27.2, 11.1, 0 N here, as the user6-adam-low10cm-signed baseline),
+# so detections and their clearing are in the recording.
+USER = "user6"
+CONFIG = TrialConfig(
+    jacket="coarse",
+    perception="truth",
+    w0_offset=0.10,
+    t_max=3,
+    force=ForceConfig(direction="signed"),
+)
 
 
 def _read(path: Path) -> dict[str, list[Any]]:
@@ -39,7 +50,7 @@ def _comparable(record: dict[str, Any]) -> str:
 def recorded(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, Any], Path]:
     path = tmp_path_factory.mktemp("recording") / "trial.rrd"
     sink = open_sink(RerunTarget("save", str(path)))
-    record = run_trial(builtin_user("user1"), CONFIG, sink=sink)
+    record = run_trial(builtin_user(USER), CONFIG, sink=sink)
     sink.close()
     return record, path
 
@@ -53,7 +64,7 @@ def test_trial_recording_matches_record(recorded: tuple[dict[str, Any], Path]) -
     assert "/world/jacket" in paths
     assert any(p.startswith("/signals/force/right") for p in paths)
     # The trial's first log line names it.
-    assert any("user1" in t for row in _rows(batches["/log"], "TextLog:text") for t in row)
+    assert any(USER in t for row in _rows(batches["/log"], "TextLog:text") for t in row)
     for arm in record["arms"]:
         if arm["termination"] == "skipped":
             continue
@@ -95,7 +106,7 @@ def test_trial_recording_matches_record(recorded: tuple[dict[str, Any], Path]) -
 
 def test_a_recording_does_not_change_the_trial(recorded: tuple[dict[str, Any], Path]) -> None:
     record, _ = recorded
-    plain = run_trial(builtin_user("user1"), CONFIG)
+    plain = run_trial(builtin_user(USER), CONFIG)
     assert _comparable(plain) == _comparable(record)
 
 
