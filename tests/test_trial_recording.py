@@ -57,6 +57,9 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, Any], 
 
 def test_trial_recording_matches_record(recorded: tuple[dict[str, Any], Path]) -> None:
     record, path = recorded
+    # What the checks below need, so that they are not vacuous (true on both kinds of machine).
+    energies = record["arms"][0]["energies"]
+    assert energies[0] > 0.0 and energies[-1] == 0.0, energies
     batches = _read(path)
     paths = set(batches)
     assert any(p.startswith("/world/robot/") for p in paths)
