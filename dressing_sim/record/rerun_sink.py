@@ -304,7 +304,8 @@ class RerunSink:
                 self._rec.set_time(name, duration=float(value))
             self._times[name] = value
         self._run_end = max(self._run_end, self._times.get("run_time", 0.0))
-        self._clear_stale_detections(every=new_trial)
+        if "iteration" in new or new_trial:  # not on every tick's sim_time
+            self._clear_stale_detections(every=new_trial)
 
     def _clear_stale_detections(self, *, every: bool = False) -> None:
         """Clear the current context's detections if they are another iteration's (``every``:
