@@ -7,8 +7,8 @@ seed and optimiser (a trial on one side only is counted, not compared). Per side
 counts that Table II's prose quotes: armholes on, arms that met resistance (a detection above
 tau_f, aborted iterations included) and safety aborts; then, over the pairs, how many arms
 changed each of them, and each changed arm with both values. A model change is worth reporting
-only when it moves these counts by more than a millimetre's change of W0 does (README, What
-the physics does, "How fragile these counts are").
+only when it moves these counts by more than a millimetre's change of W0 does (docs/physics.md,
+"How fragile these counts are").
 """
 
 from __future__ import annotations

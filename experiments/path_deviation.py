@@ -7,8 +7,8 @@ it mixes how far the path is with how many points it has. This samples each path
 ``--spacing`` (1 cm) along its length and takes the mean distance of the samples to the arm's
 ground-truth polyline, for W0 and for the final path. Only arms whose path changed are
 counted; per run and optimiser it prints how many moved closer and the medians (m). The
-README quotes these figures beside the per-waypoint ones (What the physics does; From a
-perception error).
+docs/physics.md quotes these figures beside the per-waypoint ones (From a perception
+error).
 
 With ``--w0`` it prints instead, per user over every right arm, how far W0 lies from the
 true path along its length (mean and largest distance) beside vision's landmark errors: the

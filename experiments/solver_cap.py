@@ -153,7 +153,7 @@ def reading_error(model: mujoco.MjModel) -> Iterator[ReadingError]:
 
 
 def outcome(record: dict[str, Any]) -> dict[str, Any]:
-    """What the trial did, in the figures the README quotes."""
+    """What the trial did, in the figures docs/physics.md quotes."""
     return {
         "arms": [
             {

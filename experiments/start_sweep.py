@@ -26,7 +26,7 @@ sweep of the same poses (say with ``--w0-offset 0.002``) lists the poses whose o
 ``--user-file`` sweeps a profile file instead of a built-in user; a variant that keeps the
 user's reach box (``experiments/profiles/user4-still.toml``) samples the same poses, and when
 each side of ``--against`` holds one user, poses are matched by index across the two names.
-The README quotes it (What the physics does, "Which starts catch").
+docs/physics.md quotes it ("Which starts catch").
 """
 
 from __future__ import annotations

@@ -15,8 +15,8 @@ and ``perceived`` landmarks still describe what vision saw; ``initial_path`` is 
 It patches ``perceive`` in its own process and runs the trials there (``run_trials`` with one
 job: its workers are fresh interpreters that would not see the patch); run two at once on
 different users to use two cores. Everything else is ``dressing-sim experiment --jacket
-coarse``: Adam, the paper's test, seeds 0-4. The README quotes the result (What the physics
-does, "How fragile these counts are").
+coarse``: Adam, the paper's test, seeds 0-4. docs/physics.md quotes the result ("How
+fragile these counts are").
 """
 
 from __future__ import annotations

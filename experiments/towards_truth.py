@@ -9,8 +9,7 @@ towards the path can still overshoot it, so each update is also judged by whethe
 point ends closer to the path than the detected point was. Records with
 ``resistance_changes`` are also counted apart by whether the detection was on a rising or a
 falling force, and a run of several update rules (``--compare-optimisers``) rule by rule. The
-README quotes these counts and the median cosine (What the physics does; From a perception
-error).
+docs/physics.md quotes these counts and the median cosine (From a perception error).
 """
 
 from __future__ import annotations

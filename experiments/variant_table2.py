@@ -14,8 +14,8 @@ with one job: its workers are fresh interpreters that would not see the change).
 ``config.json`` holds the trial config (with the rig's) and the jacket's options as this
 process built them. Run two at once on different users to use two cores. Everything else is
 ``dressing-sim experiment --jacket coarse``: Adam, vision, the paper's test, seeds 0-4.
-``experiments/compare_runs.py`` pairs the result with ``results/table2``. The README quotes the
-results (What the physics does, "Model changes tried and reverted").
+``experiments/compare_runs.py`` pairs the result with ``results/table2``. docs/physics.md quotes the
+results ("Model changes tried and reverted").
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
 """Physics fidelity: the paper's premise that force grows with the path's offset.
 
-Regenerate the figures in the README with ``dressing-sim calibrate --user user1 --offsets 0 0.03
-0.06 0.09``; this test runs the downward curve only (coarse jacket, landmark perception).
+Regenerate the figures in the README and docs/physics.md with ``dressing-sim calibrate --user
+user1 --offsets 0 0.03 0.06 0.09``; this test runs the downward curve only (coarse jacket,
+landmark perception).
 """
 
 from __future__ import annotations
@@ -35,14 +36,14 @@ def test_force_grows_with_the_offset_below_the_arm(down: list[dict[str, Any]]) -
     peaks = [row["peak_windowed"] for row in down]
     assert peaks == sorted(peaks) and peaks[-1] > 2 * CONFIG.force.threshold
     # 6 cm below is detected; 3 cm is at the edge of the armhole's slack: 10.9 N on one
-    # machine, 3.9 N on another (README: Calibration), so it is not asserted.
+    # machine, 3.9 N on another (docs/physics.md: Calibration), so it is not asserted.
     assert down[-1]["first_detection"] is not None
 
 
 @pytest.mark.xfail(
     strict=True,
     reason="known: below the arm the detected force is drag along the motion, and the paper's "
-    "update moves the path further down (README: What the physics does)",
+    "update moves the path further down (docs/physics.md: Calibration)",
 )
 def test_first_update_below_the_arm_points_back_to_the_path(down: list[dict[str, Any]]) -> None:
     detected = [row["first_detection"] for row in down[1:] if row["first_detection"]]

@@ -1,4 +1,4 @@
-"""The READMEs' markdown tables are well formed, and Table II lists every built-in user."""
+"""The markdown docs: tables well formed, links that resolve, Table II lists every built-in user."""
 
 from __future__ import annotations
 
@@ -10,7 +10,14 @@ import pytest
 from dressing_sim.users import USER_NAMES
 
 ROOT = Path(__file__).resolve().parents[1]
-READMES = sorted([ROOT / "README.md", *ROOT.glob("assets/*/README.md")])
+READMES = sorted(
+    [
+        ROOT / "README.md",
+        *ROOT.glob("assets/*/README.md"),
+        *ROOT.glob("docs/*.md"),
+        ROOT / "experiments" / "baselines" / "README.md",
+    ]
+)
 
 
 def _cells(row: str) -> list[str]:
@@ -45,12 +52,65 @@ def test_every_table_has_a_separator_equal_widths_and_no_repeated_rows(path: Pat
         assert len(set(rows)) == len(rows), f"{where}: a row appears twice"
 
 
+def _table2s(text: str) -> list[list[str]]:
+    return [rows for _, rows in _tables(text) if rows[0].startswith("| user | optimiser")]
+
+
 def test_table2_lists_each_builtin_user_once() -> None:
-    text = (ROOT / "README.md").read_text()
     # The section's own text, before its subsections (which hold the optimiser comparisons).
-    section = text.split("## What the physics does", 1)[1].split("\n### ", 1)[0]
-    tables = [rows for _, rows in _tables(section) if rows[0].startswith("| user | optimiser")]
+    physics = (ROOT / "docs" / "physics.md").read_text()
+    full = _table2s(physics.split("\n## Table II\n", 1)[1].split("\n## ", 1)[0])
     # The paper's test and --detect rising on the AMD machine, the paper's test on the Intel one.
-    assert len(tables) == 3, "Table II: paper test, --detect rising, paper test on the Intel Xeon"
-    for rows in tables:
+    assert len(full) == 3, "Table II: paper test, --detect rising, paper test on the Intel Xeon"
+    readme = (ROOT / "README.md").read_text()
+    summary = _table2s(readme.split("\n## Results in physics\n", 1)[1].split("\n## ", 1)[0])
+    assert summary == [full[2]], "the README's Table II is the Intel Xeon's of docs/physics.md"
+    for rows in full:
         assert [_cells(r)[0] for r in rows[2:]] == sorted(USER_NAMES)
+
+
+def _slug(heading: str) -> str:
+    # GitHub's anchor: code marks dropped, lower case, punctuation but - and _ removed.
+    text = re.sub(r"`([^`]*)`", r"\1", heading).strip().lower()
+    return re.sub(r"[^\w\- ]", "", text).replace(" ", "-")
+
+
+def _anchors(text: str) -> set[str]:
+    seen: dict[str, int] = {}
+    fenced = False
+    for line in text.split("\n"):
+        if line.startswith("```"):
+            fenced = not fenced
+        elif not fenced and (m := re.match(r"#{1,6} (.*)", line)):
+            slug = _slug(m.group(1))
+            seen[slug] = seen.get(slug, 0) + 1
+    # A repeated heading gets -1, -2, ... after the first.
+    return {s if i == 0 else f"{s}-{i}" for s, n in seen.items() for i in range(n)}
+
+
+def _links(text: str) -> list[str]:
+    text = re.sub(r"```.*?```", "", text, flags=re.S)
+    text = re.sub(r"`[^`\n]*`", "", text)
+    return [m for m in re.findall(r"\]\(([^)\s]+)\)", text) if not re.match(r"[a-z]+:", m)]
+
+
+def test_slugs_follow_githubs_rule() -> None:
+    assert _slug("Collision avoidance's bound, and the detections") == (
+        "collision-avoidances-bound-and-the-detections"
+    )
+    assert _slug("Vision (dressing_sim/vision/)") == "vision-dressing_simvision"
+    assert _slug("Update rules from `--w0-offset`") == "update-rules-from---w0-offset"
+    assert _anchors("# A\n## A\n```\n# A\n```\n### A") == {"a", "a-1", "a-2"}
+
+
+@pytest.mark.parametrize("path", READMES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_relative_link_reaches_its_file_and_heading(path: Path) -> None:
+    broken = []
+    for link in _links(path.read_text()):
+        target, _, anchor = link.partition("#")
+        file = (path.parent / target).resolve() if target else path
+        if not file.exists():
+            broken.append(f"{link}: no such file")
+        elif anchor and file.suffix == ".md" and anchor not in _anchors(file.read_text()):
+            broken.append(f"{link}: no heading with that anchor")
+    assert not broken, f"{path.relative_to(ROOT)}: {broken}"

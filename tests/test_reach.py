@@ -1,6 +1,6 @@
-"""The second-arm reach scan (kinematics only): the README's 'left arm cannot be dressed' figures.
+"""The second-arm reach scan (kinematics only): docs/physics.md's 'The second arm' figures.
 
-Regenerate the README table with ``python experiments/second_arm_reach.py --step 5``.
+Regenerate that table with ``python experiments/second_arm_reach.py --step 5``.
 """
 
 from __future__ import annotations
@@ -95,7 +95,7 @@ def test_hammerlock_start_is_within_the_jacket_reach(hammerlock: dict[str, Any])
 @pytest.mark.xfail(
     strict=True,
     reason="the hammerlock forearm lies in the jacket's plane: the left armhole does not thread "
-    "(README, 'The second arm'); this flags the day it does",
+    "(docs/physics.md, 'The second arm'); this flags the day it does",
 )
 def test_hammerlock_left_armhole_goes_on(hammerlock: dict[str, Any]) -> None:
     assert hammerlock["arms"][1]["jacket_on"]["on"]

@@ -129,7 +129,7 @@ def test_builtins_are_distinct() -> None:
     assert [p.name for p in BUILTINS] == list(USER_NAMES)
 
 
-# experiments/profiles/: a built-in user with one trait changed each (README, "Update rules
+# experiments/profiles/: a built-in user with one trait changed each (docs/physics.md, "Update rules
 # from a perception error the force can see" for user5's, "Which starts catch" for the
 # trajectory swaps). A comparison means something only if each file changes what it says and
 # nothing else.
