@@ -10,7 +10,7 @@ import pytest
 from dressing_sim.users import USER_NAMES
 
 ROOT = Path(__file__).resolve().parents[1]
-READMES = sorted(
+DOCS = sorted(
     [
         ROOT / "README.md",
         *ROOT.glob("assets/*/README.md"),
@@ -41,7 +41,7 @@ def _tables(text: str) -> list[tuple[int, list[str]]]:
     return tables
 
 
-@pytest.mark.parametrize("path", READMES, ids=lambda p: str(p.relative_to(ROOT)))
+@pytest.mark.parametrize("path", DOCS, ids=lambda p: str(p.relative_to(ROOT)))
 def test_every_table_has_a_separator_equal_widths_and_no_repeated_rows(path: Path) -> None:
     for line, rows in _tables(path.read_text()):
         where = f"{path.name}:{line}"
@@ -103,7 +103,7 @@ def test_slugs_follow_githubs_rule() -> None:
     assert _anchors("# A\n## A\n```\n# A\n```\n### A") == {"a", "a-1", "a-2"}
 
 
-@pytest.mark.parametrize("path", READMES, ids=lambda p: str(p.relative_to(ROOT)))
+@pytest.mark.parametrize("path", DOCS, ids=lambda p: str(p.relative_to(ROOT)))
 def test_every_relative_link_reaches_its_file_and_heading(path: Path) -> None:
     broken = []
     for link in _links(path.read_text()):
