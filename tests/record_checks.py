@@ -59,6 +59,11 @@ def check_record(rec: dict[str, Any], config: TrialConfig) -> int:
         assert arm["peak_person_sustained"].keys() == arm["peak_person"].keys()
         for part, sustained in arm["peak_person_sustained"].items():
             assert 0.0 <= sustained <= arm["peak_person"][part]
+        # Only an abort backs off, and the peaks count what backing off pressed.
+        backoff = arm["peak_person_backoff"]
+        assert not backoff or arm["termination"] == "safety_abort"
+        for part, force in backoff.items():
+            assert 0.0 <= force <= arm["peak_person"][part]
     assert rec["peak_person_force_sustained"] <= rec["peak_person_force"]
     assert rec["energy"] == pytest.approx(sum(sum(a["energies"]) for a in rec["arms"]))
     assert rec["termination"] in TERMINATIONS

@@ -153,3 +153,7 @@ def test_an_abort_after_a_detection_keeps_the_detection() -> None:
     assert backed is not None, arm["message"]
     force, part = float(backed.group(1)), backed.group(2)
     assert 0.0 < force <= round(arm["peak_person"][part], 1)
+    # The record keeps it per part: the message names the most pressed.
+    backoff = arm["peak_person_backoff"]
+    assert max(backoff, key=lambda k: backoff[k]) == part
+    assert f"{backoff[part]:.1f}" == backed.group(1)

@@ -140,6 +140,9 @@ class Peaks:
     the static load in it."""
     person: dict[str, float] = field(default_factory=dict)
     person_sustained: dict[str, float] = field(default_factory=dict)
+    person_backoff: dict[str, float] = field(default_factory=dict)
+    """Largest single-tick force per body part while the gripper backed off after an abort
+    (N); empty when it did not. ``person`` counts these ticks too."""
     _recent: dict[str, deque[float]] = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -149,6 +152,7 @@ class Peaks:
         self.wrist_windowed = self.wrist_combined = self.wrist_before_tare = 0.0
         self.person.clear()
         self.person_sustained.clear()
+        self.person_backoff.clear()
         self._recent.clear()
 
     def person_max(self) -> float:
@@ -169,6 +173,12 @@ class Peaks:
             # Until the window is full, the mean so far: a short motion is still measured.
             mean = math.fsum(recent) / len(recent)
             self.person_sustained[part] = max(self.person_sustained.get(part, 0.0), mean)
+
+    def note_backoff(self, forces: Mapping[str, float]) -> None:
+        """A tick of the back-off after an abort: counted in every peak, and apart."""
+        self.note_person(forces)
+        for part, v in forces.items():
+            self.person_backoff[part] = max(self.person_backoff.get(part, 0.0), v)
 
 
 class DressingRig:
@@ -478,13 +488,12 @@ class DressingRig:
         """Retreat along the motion, unwatched, without letting a second abort escape.
 
         Returns the largest force on the person meanwhile and its part (("", 0.0) if the
-        gripper had not moved)."""
-        worst = ("", 0.0)
+        gripper had not moved); ``peaks.person_backoff`` has it per part."""
         here = self.targets[self.active].copy()
         direction = start - here
         dist = float(np.linalg.norm(direction))
         if dist < 1e-9:
-            return worst
+            return ("", 0.0)
         back = here + direction * min(1.0, self.config.backoff / dist)
         n = max(1, math.ceil(min(dist, self.config.backoff) / self.motion.step))
         for k in range(1, n + 1):
@@ -492,12 +501,10 @@ class DressingRig:
             self.ik.step(self.targets)
             self._advance()
             # Not checked (it is already an abort) but counted: the peaks must include it.
-            forces = self.person_forces()
-            self.peaks.note_person(forces)
-            part = max(forces, key=lambda k: forces[k])
-            if forces[part] > worst[1]:
-                worst = (part, forces[part])
-        return worst
+            self.peaks.note_backoff(self.person_forces())
+        felt = self.peaks.person_backoff
+        part = max(felt, key=lambda k: felt[k])
+        return (part, felt[part]) if felt[part] > 0.0 else ("", 0.0)
 
 
 def _owner(body: str) -> str:

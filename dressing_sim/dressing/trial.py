@@ -236,6 +236,9 @@ class ArmRecord:
     negative when the force fell."""
     peak_wrist_before_tare: float = 0.0
     """Largest raw wrist reading before the tare, the approach and static load in it (N)."""
+    peak_person_backoff: dict[str, float] = field(default_factory=dict)
+    """Largest force per body part while the gripper backed off after a safety abort (N;
+    empty without one). ``peak_person`` counts it too."""
 
     def to_dict(self) -> dict[str, Any]:
         res = self.result
@@ -264,6 +267,7 @@ class ArmRecord:
             "peak_wrist_before_tare": self.peak_wrist_before_tare,
             "peak_person": self.peak_person,
             "peak_person_sustained": self.peak_person_sustained,
+            "peak_person_backoff": self.peak_person_backoff,
             "perceived": self.perceived,
             "resistance_sources": self.sources,
             "resistance_changes": self.changes,
@@ -574,6 +578,7 @@ def _dress_arm(
         sources,
         changes,
         rig.peaks.wrist_before_tare,
+        dict(rig.peaks.person_backoff),
     )
 
 
