@@ -7,7 +7,7 @@ import numpy as np
 
 from dressing_sim.dressing.motion import MotionConfig, RobotIK, arm_collision_geoms
 from dressing_sim.dressing.person import PersonFollower
-from dressing_sim.dressing.rig import SafetyAbort
+from dressing_sim.dressing.rig import Peaks, SafetyAbort
 from dressing_sim.dressing.trial import TrialConfig, grip_offset, make_rig
 from dressing_sim.scene.compose import SceneOptions, build_scene
 from dressing_sim.scene.human import SEGMENTS, SENSED_PARTS, SIDES
@@ -117,3 +117,16 @@ def test_an_abort_says_what_the_back_off_pressed() -> None:
     )
     assert "ISO" not in str(err.backed_off("right_upper_arm", 149.9))
     assert str(err.backed_off("head", 65.0)).endswith("limit (65 N)")
+
+
+def test_the_back_off_is_counted_in_the_peaks_and_apart() -> None:
+    peaks = Peaks(window=2)
+    peaks.note_person({"torso": 1.0, "right_hand": 6.0})
+    peaks.note_backoff({"torso": 3.0, "right_hand": 2.0})
+    peaks.note_backoff({"torso": 2.0, "right_hand": 4.0})
+    assert peaks.person_backoff == {"torso": 3.0, "right_hand": 4.0}
+    assert peaks.person == {"torso": 3.0, "right_hand": 6.0}
+    # Means over the last two ticks: torso (1+3)/2, (3+2)/2; hand (6+2)/2, (2+4)/2.
+    assert peaks.person_sustained == {"torso": 2.5, "right_hand": 6.0}
+    peaks.reset()
+    assert peaks.person_backoff == {} and peaks.person == {}
