@@ -1,0 +1,128 @@
+"""What backing off after a safety abort did to the force on the person.
+
+    .venv/bin/python experiments/backoff_forces.py results/compare-low10-{paper,rising,signed}-intel
+
+For every arm of ``trials.jsonl`` that ended in ``safety_abort``: the largest force on the
+person at the tick that aborted (from the message) and the largest while the gripper then
+backed off 5 cm along the path (``peak_person_backoff``, or the message in records from before
+that field). It prints how many aborts there were, in how many backing off pressed harder than
+the abort did, and in how many it stayed above the abort tier; over several runs also the
+counts over their distinct aborts. docs/physics.md quotes these counts ("Backing off after an
+abort").
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import statistics
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from dressing_sim.dressing.experiment import read_run
+from dressing_sim.errors import DressingSimError
+
+_AT = re.compile(r"largest force on the person ([0-9.]+) N \((\w+)\)")
+_BACK = re.compile(r"backing off, the force on the person peaked at ([0-9.]+) N \((\w+)\)")
+
+
+class Abort(NamedTuple):
+    """One aborted arm."""
+
+    user: str
+    optimiser: str
+    at_abort: float
+    """Largest force on the person at the tick that aborted, N (one decimal, from the message)."""
+    part: str
+    backing_off: float | None
+    """Largest force on the person while backing off, N: 0 when the gripper had not moved,
+    None in records from before the back-off was reported."""
+    backing_off_part: str
+
+
+def _backing_off(arm: dict[str, Any]) -> tuple[float | None, str]:
+    if "peak_person_backoff" in arm:
+        felt = arm["peak_person_backoff"]
+        if not felt:
+            return 0.0, ""
+        part = max(felt, key=lambda k: felt[k])
+        return float(felt[part]), part
+    found = _BACK.search(arm["message"])
+    return (float(found.group(1)), found.group(2)) if found else (None, "")
+
+
+def aborts(run: Path) -> list[Abort]:
+    """Every aborted arm of ``run`` whose message names the force on the person."""
+    out = []
+    for record in read_run(run):
+        for arm in record["arms"]:
+            at = _AT.search(arm.get("message", ""))
+            if arm["termination"] != "safety_abort" or at is None:
+                continue
+            back, back_part = _backing_off(arm)
+            out.append(
+                Abort(
+                    user=str(record.get("user", "")),
+                    optimiser=str(record.get("optimiser", "")),
+                    at_abort=float(at.group(1)),
+                    part=at.group(2),
+                    backing_off=back,
+                    backing_off_part=back_part,
+                )
+            )
+    return out
+
+
+def distinct(got: list[Abort]) -> list[Abort]:
+    """``got`` without repeats: an arm that aborts before its first resistance does the same
+    under every resistance test, so runs that differ only in the test repeat it."""
+    seen: dict[tuple[object, ...], Abort] = {}
+    for a in got:
+        back = None if a.backing_off is None else round(a.backing_off, 1)
+        seen.setdefault((a.user, a.optimiser, a.at_abort, a.part, back, a.backing_off_part), a)
+    return list(seen.values())
+
+
+def summary(got: list[Abort], abort_tier: float) -> str:
+    """The counts over ``got`` (not empty), one line each."""
+    known = [a for a in got if a.backing_off is not None]
+    lines = [
+        f"{len(got)} aborts, a median {statistics.median(a.at_abort for a in got):.1f} N "
+        "on the person at the abort"
+    ]
+    if len(known) < len(got):
+        lines.append(f"  {len(got) - len(known)} from before the back-off was recorded")
+    if known:
+        back = [float(a.backing_off or 0.0) for a in known]
+        # The message rounds the abort's force to 0.1 N: compare at that resolution.
+        rises = [round(b, 1) - a.at_abort for a, b in zip(known, back, strict=True)]
+        harder = sorted(r for r in rises if r > 0)
+        lines += [
+            f"  backing off: a median {statistics.median(back):.1f} N, at most {max(back):.1f} N",
+            f"  harder than at the abort in {len(harder)} of {len(known)}"
+            + (f" (by {', '.join(f'{r:.1f}' for r in harder)} N)" if harder else ""),
+            f"  above the abort tier ({abort_tier:g} N) in {sum(b > abort_tier for b in back)}",
+            f"  on the part that aborted in {sum(a.backing_off_part == a.part for a in known)}",
+        ]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", type=Path, nargs="+", help="dress or experiment output folders")
+    parser.add_argument("--abort", type=float, default=35.0, help="the abort tier (N)")
+    args = parser.parse_args()
+    everything: list[Abort] = []
+    for run in args.runs:
+        try:
+            got = aborts(run)
+        except DressingSimError as err:
+            parser.exit(2, f"error: {err}\n")
+        everything += got
+        print(f"{run}: " + (summary(got, args.abort) if got else "no aborts"))
+    if len(args.runs) > 1 and everything:
+        print("all runs: " + summary(distinct(everything), args.abort))
+
+
+if __name__ == "__main__":
+    main()

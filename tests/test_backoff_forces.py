@@ -1,0 +1,72 @@
+"""experiments/backoff_forces.py: what backing off after an abort pressed on the person."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+from experiment_scripts import load_experiment
+
+from dressing_sim.errors import DatasetError
+
+AT = "safety_abort: abort: windowed wrist force 6.3 N, largest force on the person {:.1f} N (torso)"
+BACK = "; backing off, the force on the person peaked at {:.1f} N ({})"
+
+
+@pytest.fixture(scope="module")
+def bf() -> ModuleType:
+    return load_experiment("backoff_forces")
+
+
+def _arm(termination: str, message: str, **fields: object) -> dict[str, object]:
+    return {"termination": termination, "message": message, **fields}
+
+
+def test_each_record_format_by_hand(bf: ModuleType, tmp_path: Path) -> None:
+    arms = [
+        # The field: it wins over the message, and names the most pressed part.
+        _arm(
+            "safety_abort",
+            AT.format(36.0) + BACK.format(40.0, "torso"),
+            peak_person_backoff={"torso": 40.04, "right_hand": 2.0},
+        ),
+        # Before the field: the message alone.
+        _arm("safety_abort", AT.format(35.5) + BACK.format(30.2, "right_hand")),
+        # The gripper had not moved: the field is empty, nothing pressed.
+        _arm("safety_abort", AT.format(35.2), peak_person_backoff={}),
+        # Before the back-off was reported at all: unknown, not zero.
+        _arm("safety_abort", AT.format(41.0)),
+        # Not an abort: ignored.
+        _arm("converged", "", peak_person_backoff={}),
+    ]
+    lines = [json.dumps({"user": "user1", "optimiser": "adam", "arms": [a]}) for a in arms]
+    (tmp_path / "trials.jsonl").write_text("\n".join(lines) + "\n")
+    got = bf.aborts(tmp_path)
+    assert [(a.at_abort, a.backing_off, a.backing_off_part) for a in got] == [
+        (36.0, 40.04, "torso"),
+        (35.5, 30.2, "right_hand"),
+        (35.2, 0.0, ""),
+        (41.0, None, ""),
+    ]
+    text = bf.summary(got, 35.0)
+    assert "4 aborts, a median 35.8 N on the person at the abort" in text
+    assert "1 from before the back-off was recorded" in text
+    assert "backing off: a median 30.2 N, at most 40.0 N" in text
+    assert "harder than at the abort in 1 of 3 (by 4.0 N)" in text
+    assert "above the abort tier (35 N) in 1" in text
+    assert "on the part that aborted in 1" in text
+
+
+def test_a_folder_without_trials_is_an_error(bf: ModuleType, tmp_path: Path) -> None:
+    with pytest.raises(DatasetError, match=r"no trials\.jsonl"):
+        bf.aborts(tmp_path)
+
+
+def test_the_same_abort_in_two_runs_counts_once(bf: ModuleType) -> None:
+    # One from the message (0.1 N), one from the field: the same trial.
+    a = bf.Abort("user5", "rmsprop", 35.3, "right_upper_arm", 35.8, "right_upper_arm")
+    b = a._replace(backing_off=35.81)
+    c = a._replace(user="user1")
+    assert bf.distinct([a, b, c]) == [a, c]
