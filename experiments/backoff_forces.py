@@ -85,7 +85,7 @@ def distinct(got: list[Abort]) -> list[Abort]:
 
 def summary(got: list[Abort], abort_tier: float) -> str:
     """The counts over ``got`` (not empty), one line each."""
-    known = [a for a in got if a.backing_off is not None]
+    known = [(a, a.backing_off) for a in got if a.backing_off is not None]
     lines = [
         f"{len(got)} aborts, a median {statistics.median(a.at_abort for a in got):.1f} N "
         "on the person at the abort"
@@ -93,16 +93,15 @@ def summary(got: list[Abort], abort_tier: float) -> str:
     if len(known) < len(got):
         lines.append(f"  {len(got) - len(known)} from before the back-off was recorded")
     if known:
-        back = [float(a.backing_off or 0.0) for a in known]
+        back = [b for _, b in known]
         # The message rounds the abort's force to 0.1 N: compare at that resolution.
-        rises = [round(b, 1) - a.at_abort for a, b in zip(known, back, strict=True)]
-        harder = sorted(r for r in rises if r > 0)
+        harder = sorted(r for a, b in known if (r := round(b, 1) - a.at_abort) > 0)
         lines += [
             f"  backing off: a median {statistics.median(back):.1f} N, at most {max(back):.1f} N",
             f"  harder than at the abort in {len(harder)} of {len(known)}"
             + (f" (by {', '.join(f'{r:.1f}' for r in harder)} N)" if harder else ""),
             f"  above the abort tier ({abort_tier:g} N) in {sum(b > abort_tier for b in back)}",
-            f"  on the part that aborted in {sum(a.backing_off_part == a.part for a in known)}",
+            f"  on the part that aborted in {sum(a.backing_off_part == a.part for a, _ in known)}",
         ]
     return "\n".join(lines)
 

@@ -126,7 +126,7 @@ def test_the_back_off_is_counted_in_the_peaks_and_apart() -> None:
     peaks.note_backoff({"torso": 2.0, "right_hand": 4.0})
     assert peaks.person_backoff == {"torso": 3.0, "right_hand": 4.0}
     assert peaks.person == {"torso": 3.0, "right_hand": 6.0}
-    # Means over the last two ticks: torso (1+3)/2, (3+2)/2; hand (6+2)/2, (2+4)/2.
+    # Means over up to two ticks: torso 1, (1+3)/2, (3+2)/2; hand 6, (6+2)/2, (2+4)/2.
     assert peaks.person_sustained == {"torso": 2.5, "right_hand": 6.0}
     peaks.reset()
     assert peaks.person_backoff == {} and peaks.person == {}
