@@ -6,9 +6,11 @@ For every arm of ``trials.jsonl`` that ended in ``safety_abort``: the largest fo
 person at the tick that aborted (from the message) and the largest while the gripper then
 backed off 5 cm along the path (``peak_person_backoff``, or the message in records from before
 that field). It prints how many aborts there were, in how many backing off pressed harder than
-the abort did, and in how many it stayed above the abort tier; over several runs also the
-counts over their distinct aborts. docs/physics.md quotes these counts ("Backing off after an
-abort").
+the abort did, and in how many it stayed above the abort tier. Records with ``backoff`` also
+say where the retreat ended: the force on the person at its last tick, how far the gripper
+moved, and how much of the contact force on the person came from the robot and how much from
+the cloth. Over several runs it prints the counts over their distinct aborts too.
+docs/physics.md quotes these counts ("Backing off after an abort").
 """
 
 from __future__ import annotations
@@ -38,6 +40,16 @@ class Abort(NamedTuple):
     """Largest force on the person while backing off, N: 0 when the gripper had not moved,
     None in records from before the back-off was reported."""
     backing_off_part: str
+    retreat: dict[str, Any] | None = None
+    """The record's ``backoff`` (where the retreat ended, how far the gripper moved, what
+    touched the person); None in records from before it."""
+
+    @property
+    def at_end(self) -> float | None:
+        """Largest force on the person at the retreat's last tick, N."""
+        if not self.retreat:
+            return None
+        return max(self.retreat["person_end"].values(), default=0.0)
 
 
 def _backing_off(arm: dict[str, Any]) -> tuple[float | None, str]:
@@ -68,6 +80,7 @@ def aborts(run: Path) -> list[Abort]:
                     part=at.group(2),
                     backing_off=back,
                     backing_off_part=back_part,
+                    retreat=arm.get("backoff") or None,
                 )
             )
     return out
@@ -103,7 +116,37 @@ def summary(got: list[Abort], abort_tier: float) -> str:
             f"  above the abort tier ({abort_tier:g} N) in {sum(b > abort_tier for b in back)}",
             f"  on the part that aborted in {sum(a.backing_off_part == a.part for a, _ in known)}",
         ]
-    return "\n".join(lines)
+    return "\n".join(lines + _retreat_lines(got, abort_tier))
+
+
+def _retreat_lines(got: list[Abort], abort_tier: float) -> list[str]:
+    """Where the retreats ended: the largest force is over the retreat's first tick too, one
+    tick after the abort, so only the last tick and the gripper's travel show relief."""
+    ends = [(a, a.at_end, a.retreat) for a in got if a.retreat and a.at_end is not None]
+    if not ends:
+        return []
+    at_end = [e for _, e, _ in ends]
+    travel = [r["travel"] * 100 for _, _, r in ends]
+    commanded = [r["commanded"] * 100 for _, _, r in ends]
+    lines = [
+        f"  at the retreat's last tick ({len(ends)} recorded): a median"
+        f" {statistics.median(at_end):.1f} N, {min(at_end):.1f}-{max(at_end):.1f} N",
+        f"    lower than at the abort in {sum(round(e, 1) < a.at_abort for a, e, _ in ends)},"
+        f" still above the abort tier in {sum(e > abort_tier for e in at_end)}",
+        f"    the gripper moved a median {statistics.median(travel):.1f} cm"
+        f" ({min(travel):.1f}-{max(travel):.1f}) of the {statistics.median(commanded):.1f} cm"
+        " commanded",
+    ]
+    for key, when in (("sources_start", "at the abort"), ("sources_end", "at the last tick")):
+        robot = [r[key]["robot"] for _, _, r in ends]
+        cloth = [r[key]["cloth"] for _, _, r in ends]
+        more = sum(r[key]["robot"] > r[key]["cloth"] for _, _, r in ends)
+        lines.append(
+            f"    {when}, normal force on the person from the robot a median"
+            f" {statistics.median(robot):.1f} N, from the cloth {statistics.median(cloth):.1f} N;"
+            f" the robot's the larger in {more}"
+        )
+    return lines
 
 
 def main() -> None:

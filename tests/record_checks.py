@@ -64,6 +64,19 @@ def check_record(rec: dict[str, Any], config: TrialConfig) -> int:
         assert not backoff or arm["termination"] == "safety_abort"
         for part, force in backoff.items():
             assert 0.0 <= force <= arm["peak_person"][part]
+        # The retreat's summary exists exactly when it pressed (or not) part by part, and its
+        # last tick is one of the ticks the peak is over.
+        retreat = arm["backoff"]
+        assert bool(retreat) == bool(backoff)
+        if retreat:
+            assert retreat["person_end"].keys() == backoff.keys()
+            for part, force in retreat["person_end"].items():
+                assert 0.0 <= force <= backoff[part]
+            assert 0.0 < retreat["commanded"] <= config.rig.backoff + 1e-12
+            assert retreat["ticks"] >= 1 and retreat["travel"] >= 0.0
+            for key in ("sources_start", "sources_end"):
+                assert retreat[key].keys() == {"cloth", "robot"}
+                assert min(retreat[key].values()) >= 0.0
     assert rec["peak_person_force_sustained"] <= rec["peak_person_force"]
     assert rec["energy"] == pytest.approx(sum(sum(a["energies"]) for a in rec["arms"]))
     assert rec["termination"] in TERMINATIONS

@@ -70,3 +70,50 @@ def test_the_same_abort_in_two_runs_counts_once(bf: ModuleType) -> None:
     b = a._replace(backing_off=35.81)
     c = a._replace(user="user1")
     assert bf.distinct([a, b, c]) == [a, c]
+
+
+def test_where_the_retreat_ended_by_hand(bf: ModuleType, tmp_path: Path) -> None:
+    arms = [
+        _arm(
+            "safety_abort",
+            AT.format(36.0),
+            peak_person_backoff={"torso": 36.5, "right_hand": 1.0},
+            backoff={
+                "commanded": 0.05,
+                "travel": 0.012,
+                "ticks": 50,
+                "person_end": {"torso": 16.0, "right_hand": 1.0},
+                "sources_start": {"cloth": 2.0, "robot": 30.0},
+                "sources_end": {"cloth": 1.0, "robot": 14.0},
+            },
+        ),
+        _arm(
+            "safety_abort",
+            AT.format(35.5),
+            peak_person_backoff={"right_upper_arm": 36.2},
+            backoff={
+                "commanded": 0.03,
+                "travel": 0.02,
+                "ticks": 30,
+                "person_end": {"right_upper_arm": 36.0},
+                "sources_start": {"cloth": 20.0, "robot": 5.0},
+                "sources_end": {"cloth": 25.0, "robot": 3.0},
+            },
+        ),
+        # Before the field: counted above, not here.
+        _arm("safety_abort", AT.format(41.0), peak_person_backoff={"torso": 40.0}),
+    ]
+    lines = [json.dumps({"user": "user1", "optimiser": "adam", "arms": [a]}) for a in arms]
+    (tmp_path / "trials.jsonl").write_text("\n".join(lines) + "\n")
+    got = bf.aborts(tmp_path)
+    assert [a.at_end for a in got] == [16.0, 36.0, None]
+    text = bf.summary(got, 35.0)
+    assert "at the retreat's last tick (2 recorded): a median 26.0 N, 16.0-36.0 N" in text
+    assert "lower than at the abort in 1, still above the abort tier in 1" in text
+    assert "the gripper moved a median 1.6 cm (1.2-2.0) of the 4.0 cm commanded" in text
+    assert (
+        "at the abort, normal force on the person from the robot a median 17.5 N, "
+        "from the cloth 11.0 N; the robot's the larger in 1"
+    ) in text
+    assert "at the last tick, normal force on the person from the robot a median 8.5 N, " in text
+    assert "from the cloth 13.0 N; the robot's the larger in 1" in text

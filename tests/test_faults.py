@@ -157,3 +157,8 @@ def test_an_abort_after_a_detection_keeps_the_detection() -> None:
     backoff = arm["peak_person_backoff"]
     assert max(backoff, key=lambda k: backoff[k]) == part
     assert f"{backoff[part]:.1f}" == backed.group(1)
+    # And what the retreat did: one control step per tick along the commanded distance.
+    retreat = arm["backoff"]
+    steps = retreat["commanded"] / config.motion.step
+    assert retreat["ticks"] - 1 < steps <= retreat["ticks"] + 1e-9
+    assert retreat["person_end"][part] <= backoff[part]

@@ -7,7 +7,7 @@ import numpy as np
 
 from dressing_sim.dressing.motion import MotionConfig, RobotIK, arm_collision_geoms
 from dressing_sim.dressing.person import PersonFollower
-from dressing_sim.dressing.rig import Peaks, SafetyAbort
+from dressing_sim.dressing.rig import BackOff, Peaks, SafetyAbort
 from dressing_sim.dressing.trial import TrialConfig, grip_offset, make_rig
 from dressing_sim.scene.compose import SceneOptions, build_scene
 from dressing_sim.scene.human import SEGMENTS, SENSED_PARTS, SIDES
@@ -128,5 +128,13 @@ def test_the_back_off_is_counted_in_the_peaks_and_apart() -> None:
     assert peaks.person == {"torso": 3.0, "right_hand": 6.0}
     # Means over up to two ticks: torso 1, (1+3)/2, (3+2)/2; hand 6, (6+2)/2, (2+4)/2.
     assert peaks.person_sustained == {"torso": 2.5, "right_hand": 6.0}
+    peaks.backoff = BackOff(
+        commanded=0.05,
+        travel=0.01,
+        ticks=50,
+        person_end={"torso": 2.0},
+        sources_start={"cloth": 1.0, "robot": 3.0},
+        sources_end={"cloth": 0.5, "robot": 1.0},
+    )
     peaks.reset()
-    assert peaks.person_backoff == {} and peaks.person == {}
+    assert peaks.person_backoff == {} and peaks.person == {} and peaks.backoff is None

@@ -116,6 +116,41 @@ class Timing:
         }
 
 
+@dataclass(frozen=True, kw_only=True)
+class BackOff:
+    """What the retreat after a safety abort did.
+
+    The largest force while backing off (``Peaks.person_backoff``) includes the retreat's
+    first tick, one tick after the abort, so it shows whether the retreat pressed harder, not
+    whether it relieved the person. The force at the last tick and the distance the gripper
+    actually moved show that."""
+
+    commanded: float
+    """How far the active gripper's target went back along the motion (m): the rig's
+    ``backoff``, or less when the motion had come less far."""
+    travel: float
+    """How far the gripper endpoint moved meanwhile (m, abort to last tick, straight line)."""
+    ticks: int
+    """Control ticks the retreat took."""
+    person_end: dict[str, float]
+    """Force per body part at the retreat's last tick (N)."""
+    sources_start: dict[str, float]
+    """Normal contact force on the person by what touches them ("cloth", "robot") at the
+    tick that aborted (N)."""
+    sources_end: dict[str, float]
+    """The same at the retreat's last tick (N)."""
+
+    def to_dict(self) -> dict[str, object]:
+        return {
+            "commanded": self.commanded,
+            "travel": self.travel,
+            "ticks": self.ticks,
+            "person_end": dict(self.person_end),
+            "sources_start": dict(self.sources_start),
+            "sources_end": dict(self.sources_end),
+        }
+
+
 @dataclass
 class Peaks:
     """Largest forces seen (N) since the last :meth:`reset`.
@@ -143,6 +178,8 @@ class Peaks:
     person_backoff: dict[str, float] = field(default_factory=dict)
     """Largest single-tick force per body part while the gripper backed off after an abort
     (N); empty when it did not. ``person`` counts these ticks too."""
+    backoff: BackOff | None = None
+    """What that retreat did; None when there was none."""
     _recent: dict[str, deque[float]] = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -153,6 +190,7 @@ class Peaks:
         self.person.clear()
         self.person_sustained.clear()
         self.person_backoff.clear()
+        self.backoff = None
         self._recent.clear()
 
     def person_max(self) -> float:
@@ -488,7 +526,8 @@ class DressingRig:
         """Retreat along the motion, unwatched, without letting a second abort escape.
 
         Returns the largest force on the person meanwhile and its part (("", 0.0) if the
-        gripper had not moved); ``peaks.person_backoff`` has it per part."""
+        gripper had not moved); ``peaks.person_backoff`` has it per part, ``peaks.backoff``
+        the rest."""
         here = self.targets[self.active].copy()
         direction = start - here
         dist = float(np.linalg.norm(direction))
@@ -496,12 +535,23 @@ class DressingRig:
             return ("", 0.0)
         back = here + direction * min(1.0, self.config.backoff / dist)
         n = max(1, math.ceil(min(dist, self.config.backoff) / self.motion.step))
+        sources, gripper = self.contact_sources(), self.gripper(self.active)
+        forces: dict[str, float] = {}
         for k in range(1, n + 1):
             self.targets[self.active] = here + (back - here) * (k / n)
             self.ik.step(self.targets)
             self._advance()
             # Not checked (it is already an abort) but counted: the peaks must include it.
-            self.peaks.note_backoff(self.person_forces())
+            forces = self.person_forces()
+            self.peaks.note_backoff(forces)
+        self.peaks.backoff = BackOff(
+            commanded=float(np.linalg.norm(back - here)),
+            travel=float(np.linalg.norm(self.gripper(self.active) - gripper)),
+            ticks=n,
+            person_end=forces,
+            sources_start=sources,
+            sources_end=self.contact_sources(),
+        )
         felt = self.peaks.person_backoff
         part = max(felt, key=lambda k: felt[k])
         return (part, felt[part]) if felt[part] > 0.0 else ("", 0.0)

@@ -239,6 +239,8 @@ class ArmRecord:
     peak_person_backoff: dict[str, float] = field(default_factory=dict)
     """Largest force per body part while the gripper backed off after a safety abort (N;
     empty without one). ``peak_person`` counts it too."""
+    backoff: dict[str, Any] = field(default_factory=dict)
+    """What that retreat did (:class:`~dressing_sim.dressing.rig.BackOff`; empty without one)."""
 
     def to_dict(self) -> dict[str, Any]:
         res = self.result
@@ -268,6 +270,7 @@ class ArmRecord:
             "peak_person": self.peak_person,
             "peak_person_sustained": self.peak_person_sustained,
             "peak_person_backoff": self.peak_person_backoff,
+            "backoff": self.backoff,
             "perceived": self.perceived,
             "resistance_sources": self.sources,
             "resistance_changes": self.changes,
@@ -579,6 +582,7 @@ def _dress_arm(
         changes,
         rig.peaks.wrist_before_tare,
         dict(rig.peaks.person_backoff),
+        rig.peaks.backoff.to_dict() if rig.peaks.backoff is not None else {},
     )
 
 
