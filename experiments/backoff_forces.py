@@ -137,6 +137,15 @@ def _retreat_lines(got: list[Abort], abort_tier: float) -> list[str]:
         f" ({min(travel):.1f}-{max(travel):.1f}) of the {statistics.median(commanded):.1f} cm"
         " commanded",
     ]
+    lagged = [r for _, _, r in ends if "lag_start" in r]
+    if lagged:
+        start = [r["lag_start"] * 100 for r in lagged]
+        end = [r["lag_end"] * 100 for r in lagged]
+        lines.append(
+            f"    it lagged its target by a median {statistics.median(start):.1f} cm"
+            f" ({min(start):.1f}-{max(start):.1f}) at the abort,"
+            f" {statistics.median(end):.1f} cm at the last tick"
+        )
     for key, when in (("sources_start", "at the abort"), ("sources_end", "at the last tick")):
         robot = [r[key]["robot"] for _, _, r in ends]
         cloth = [r[key]["cloth"] for _, _, r in ends]

@@ -73,7 +73,8 @@ def check_record(rec: dict[str, Any], config: TrialConfig) -> int:
             for part, force in retreat["person_end"].items():
                 assert 0.0 <= force <= backoff[part]
             assert 0.0 < retreat["commanded"] <= config.rig.backoff + 1e-12
-            assert retreat["ticks"] >= 1 and retreat["travel"] >= 0.0
+            assert retreat["ticks"] >= 1
+            assert min(retreat["travel"], retreat["lag_start"], retreat["lag_end"]) >= 0.0
             for key in ("sources_start", "sources_end"):
                 assert retreat[key].keys() == {"cloth", "robot"}
                 assert min(retreat[key].values()) >= 0.0

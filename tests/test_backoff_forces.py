@@ -81,6 +81,8 @@ def test_where_the_retreat_ended_by_hand(bf: ModuleType, tmp_path: Path) -> None
             backoff={
                 "commanded": 0.05,
                 "travel": 0.012,
+                "lag_start": 0.031,
+                "lag_end": 0.002,
                 "ticks": 50,
                 "person_end": {"torso": 16.0, "right_hand": 1.0},
                 "sources_start": {"cloth": 2.0, "robot": 30.0},
@@ -94,6 +96,8 @@ def test_where_the_retreat_ended_by_hand(bf: ModuleType, tmp_path: Path) -> None
             backoff={
                 "commanded": 0.03,
                 "travel": 0.02,
+                "lag_start": 0.005,
+                "lag_end": 0.004,
                 "ticks": 30,
                 "person_end": {"right_upper_arm": 36.0},
                 "sources_start": {"cloth": 20.0, "robot": 5.0},
@@ -111,6 +115,7 @@ def test_where_the_retreat_ended_by_hand(bf: ModuleType, tmp_path: Path) -> None
     assert "at the retreat's last tick (2 recorded): a median 26.0 N, 16.0-36.0 N" in text
     assert "lower than at the abort in 1, still above the abort tier in 1" in text
     assert "the gripper moved a median 1.6 cm (1.2-2.0) of the 4.0 cm commanded" in text
+    assert "it lagged its target by a median 1.8 cm (0.5-3.1) at the abort, 0.3 cm at" in text
     assert (
         "at the abort, normal force on the person from the robot a median 17.5 N, "
         "from the cloth 11.0 N; the robot's the larger in 1"

@@ -131,6 +131,8 @@ def test_the_back_off_is_counted_in_the_peaks_and_apart() -> None:
     peaks.backoff = BackOff(
         commanded=0.05,
         travel=0.01,
+        lag_start=0.03,
+        lag_end=0.002,
         ticks=50,
         person_end={"torso": 2.0},
         sources_start={"cloth": 1.0, "robot": 3.0},

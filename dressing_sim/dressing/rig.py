@@ -130,6 +130,12 @@ class BackOff:
     ``backoff``, or less when the motion had come less far."""
     travel: float
     """How far the gripper endpoint moved meanwhile (m, abort to last tick, straight line)."""
+    lag_start: float
+    """How far the gripper endpoint was from its target at the abort (m): the position
+    actuators' tracking error, which a person in the way holds open and the retreat of the
+    target first takes up."""
+    lag_end: float
+    """The same at the retreat's last tick (m)."""
     ticks: int
     """Control ticks the retreat took."""
     person_end: dict[str, float]
@@ -144,6 +150,8 @@ class BackOff:
         return {
             "commanded": self.commanded,
             "travel": self.travel,
+            "lag_start": self.lag_start,
+            "lag_end": self.lag_end,
             "ticks": self.ticks,
             "person_end": dict(self.person_end),
             "sources_start": dict(self.sources_start),
@@ -536,6 +544,7 @@ class DressingRig:
         back = here + direction * min(1.0, self.config.backoff / dist)
         n = max(1, math.ceil(min(dist, self.config.backoff) / self.motion.step))
         sources, gripper = self.contact_sources(), self.gripper(self.active)
+        lag = float(np.linalg.norm(gripper - here))
         forces: dict[str, float] = {}
         for k in range(1, n + 1):
             self.targets[self.active] = here + (back - here) * (k / n)
@@ -547,6 +556,8 @@ class DressingRig:
         self.peaks.backoff = BackOff(
             commanded=float(np.linalg.norm(back - here)),
             travel=float(np.linalg.norm(self.gripper(self.active) - gripper)),
+            lag_start=lag,
+            lag_end=float(np.linalg.norm(self.gripper(self.active) - back)),
             ticks=n,
             person_end=forces,
             sources_start=sources,
