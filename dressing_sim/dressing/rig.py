@@ -132,8 +132,7 @@ class BackOff:
     """How far the gripper endpoint moved meanwhile (m, abort to last tick, straight line)."""
     lag_start: float
     """How far the gripper endpoint was from its target at the abort (m): the position
-    actuators' tracking error, which a person in the way holds open and the retreat of the
-    target first takes up."""
+    actuators' tracking error, which the retreat of the target first takes up."""
     lag_end: float
     """The same at the retreat's last tick (m)."""
     ticks: int
