@@ -5,10 +5,10 @@
 Per run (a ``dress`` or ``experiment`` output folder) it prints a markdown table with a row per
 user (and seed) and a column per rule. Each cell is the arm's termination, the iterations it
 completed and its mean error per waypoint against the ground truth, W0 -> final (m). Then, per
-rule and learning rate, a row with one figure per run: the users whose error was lowered
-(final below W0's) and the arms that aborted. The rates and the resistance test come from the
-run's ``config.json``. docs/physics.md's per-rule tables ("Update rules from a perception error
-the force can see", "The rate in SGD's own units") are this output.
+rule and learning rate, a row with one figure per resistance test: the users whose error was
+lowered (final below W0's) and the arms that aborted. The rates and the resistance test come
+from the run's ``config.json``. docs/physics.md's per-rule tables ("Update rules from a
+perception error the force can see", "The rate in SGD's own units") are this output.
 """
 
 from __future__ import annotations
@@ -131,21 +131,34 @@ def counts(table: dict[Row, dict[str, Cell]]) -> dict[str, tuple[int, int, int]]
 
 
 def summary(runs: list[tuple[str, dict[str, float], dict[Row, dict[str, Cell]]]]) -> str:
-    """One row per rule and rate with a figure per run that has it ("-" where it has not)."""
-    keys: dict[tuple[str, float | None], None] = {}
-    per_run = []
-    for _, rate_of, table in runs:
-        found = {(rule, rate_of.get(rule)): c for rule, c in counts(table).items()}
-        keys.update(dict.fromkeys(found))
-        per_run.append(found)
-    names = " / ".join(name for name, _, _ in runs)
+    """One row per rule and rate, one figure per resistance test ("-" where no run has it).
+
+    Runs of the same test are merged, so one rule per run (``dress``, or ``experiment
+    --optimiser``) fills the same table as one comparison per test.
+
+    Raises:
+        DatasetError: two runs hold the same rule and rate under the same test.
+    """
+    found: dict[tuple[str, float | None], dict[str, tuple[int, int, int]]] = {}
+    tests: dict[str, None] = {}
+    for test, rate_of, table in runs:
+        tests[test] = None
+        for rule, figures in counts(table).items():
+            cell = found.setdefault((rule, rate_of.get(rule)), {})
+            if test in cell:
+                raise DatasetError(
+                    f"two runs hold {rule} at the same rate under the {test} test: "
+                    "give them to separate commands"
+                )
+            cell[test] = figures
+    names = " / ".join(tests)
     lines = [
         f"| rule and rate | lowered: {names} | aborts: {names} | arms |",
         "|---|---|---|---|",
     ]
     order = {r: i for i, r in enumerate(RULES)}
-    for rule, rate in sorted(keys, key=lambda k: (order.get(k[0], len(RULES)), k[1] or 0.0)):
-        got = [run.get((rule, rate)) for run in per_run]
+    for rule, rate in sorted(found, key=lambda k: (order.get(k[0], len(RULES)), k[1] or 0.0)):
+        got = [found[(rule, rate)].get(test) for test in tests]
         figures = (" / ".join("-" if g is None else str(g[i]) for g in got) for i in range(3))
         label = rule if rate is None else f"{rule}, {rate:g}"
         lines.append(f"| {label} | " + " | ".join(figures) + " |")
@@ -166,7 +179,10 @@ def main() -> None:
         config = _config(run)
         runs.append((resistance_test(config), rates(config), table))
         print(f"{run} ({resistance_test(config)} test), {args.side} arm:\n\n{markdown(table)}\n")
-    print(summary(runs))
+    try:
+        print(summary(runs))
+    except DressingSimError as err:
+        parser.exit(2, f"error: {err}\n")
 
 
 if __name__ == "__main__":

@@ -107,6 +107,20 @@ def test_summary_puts_each_rate_on_its_own_row(rt: ModuleType, tmp_path: Path) -
     ]
 
 
+def test_runs_of_one_test_merge_and_may_not_repeat_a_rule(rt: ModuleType, tmp_path: Path) -> None:
+    rising = {"trial": {"force": {"detect": "rising"}}}
+    table_a = {("user1", 0): {"sgd": rt.Cell("converged", 2, 0.05, 0.04)}}
+    table_b = {("user1", 0): {"rmsprop": rt.Cell("safety_abort", 0, 0.05, 0.05)}}
+    a = (rt.resistance_test(rising), {"sgd": 0.004}, table_a)
+    b = (rt.resistance_test(rising), {"rmsprop": 0.002}, table_b)
+    assert rt.summary([a, b]).splitlines()[2:] == [
+        "| sgd, 0.004 | 1 | 0 | 1 |",
+        "| rmsprop, 0.002 | 0 | 1 | 1 |",
+    ]
+    with pytest.raises(DatasetError, match="two runs hold sgd at the same rate under the rising"):
+        rt.summary([a, a])
+
+
 def test_several_seeds_name_the_seed(rt: ModuleType, tmp_path: Path) -> None:
     run = _run(
         tmp_path / "a",
