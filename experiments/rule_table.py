@@ -76,12 +76,18 @@ def rates(config: dict[str, Any]) -> dict[str, float]:
     return out
 
 
+def column(rule: str, rate: float | None) -> str:
+    """A table column: the rule, and its learning rate where the run says it."""
+    return rule if rate is None else f"{rule}, {rate:g}"
+
+
 def cells(run: Path, side: str = "right") -> dict[Row, dict[str, Cell]]:
-    """Every optimised ``side`` arm of ``run`` by (user, seed) and rule."""
+    """Every optimised ``side`` arm of ``run`` by (user, seed) and :func:`column`."""
+    rate_of = rates(_config(run))
     out: dict[Row, dict[str, Cell]] = {}
     for record in read_run(run):
         row = (str(record["user"]), int(record["seed"]))
-        rule = str(record["optimiser"])
+        rule = column(str(record["optimiser"]), rate_of.get(str(record["optimiser"])))
         for arm in record["arms"]:
             # As Table II counts arms: older records have no "optimised" field.
             if arm["side"] != side or not arm.get("optimised", arm["termination"] != "skipped"):
@@ -97,14 +103,40 @@ def cells(run: Path, side: str = "right") -> dict[Row, dict[str, Cell]]:
     return out
 
 
-def columns(table: dict[Row, dict[str, Cell]]) -> list[str]:
-    """The rules of ``table``: the built-in ones in their order, then the others."""
-    met = list(dict.fromkeys(rule for row in table.values() for rule in row))
-    return [r for r in RULES if r in met] + [r for r in met if r not in RULES]
+def merge(tables: list[dict[Row, dict[str, Cell]]]) -> dict[Row, dict[str, Cell]]:
+    """One table from runs of the same resistance test (one rule per run, say).
+
+    Raises:
+        DatasetError: two of them hold the same trial of the same rule and rate.
+    """
+    out: dict[Row, dict[str, Cell]] = {}
+    for table in tables:
+        for row, got in table.items():
+            mine = out.setdefault(row, {})
+            for rule, cell in got.items():
+                if rule in mine:
+                    raise DatasetError(
+                        f"two runs of one resistance test hold {row[0]} seed {row[1]} {rule}: "
+                        "give them to separate commands"
+                    )
+                mine[rule] = cell
+    return out
+
+
+def columns(*tables: dict[Row, dict[str, Cell]]) -> list[str]:
+    """The columns of ``tables``: the built-in rules in their order, then the others as met;
+    a rule's rates in increasing order."""
+    met = dict.fromkeys(rule for table in tables for row in table.values() for rule in row)
+
+    def order(name: str) -> tuple[int, float]:
+        rule, _, rate = name.partition(", ")
+        return (RULES.index(rule) if rule in RULES else len(RULES), float(rate or 0.0))
+
+    return sorted(met, key=order)
 
 
 def markdown(table: dict[Row, dict[str, Cell]]) -> str:
-    """``table`` as markdown; the seed is shown only when the run has more than one."""
+    """``table`` as markdown; the seed is shown only when the table has more than one."""
     rules = columns(table)
     several_seeds = len({seed for _, seed in table}) > 1
     lines = [
@@ -121,7 +153,7 @@ def markdown(table: dict[Row, dict[str, Cell]]) -> str:
 
 
 def counts(table: dict[Row, dict[str, Cell]]) -> dict[str, tuple[int, int, int]]:
-    """Per rule: arms whose error was lowered, arms that aborted, arms."""
+    """Per column: arms whose error was lowered, arms that aborted, arms."""
     out = {}
     for rule in columns(table):
         mine = [row[rule] for row in table.values() if rule in row]
@@ -130,38 +162,18 @@ def counts(table: dict[Row, dict[str, Cell]]) -> dict[str, tuple[int, int, int]]
     return out
 
 
-def summary(runs: list[tuple[str, dict[str, float], dict[Row, dict[str, Cell]]]]) -> str:
-    """One row per rule and rate, one figure per resistance test ("-" where no run has it).
-
-    Runs of the same test are merged, so one rule per run (``dress``, or ``experiment
-    --optimiser``) fills the same table as one comparison per test.
-
-    Raises:
-        DatasetError: two runs hold the same rule and rate under the same test.
-    """
-    found: dict[tuple[str, float | None], dict[str, tuple[int, int, int]]] = {}
-    tests: dict[str, None] = {}
-    for test, rate_of, table in runs:
-        tests[test] = None
-        for rule, figures in counts(table).items():
-            cell = found.setdefault((rule, rate_of.get(rule)), {})
-            if test in cell:
-                raise DatasetError(
-                    f"two runs hold {rule} at the same rate under the {test} test: "
-                    "give them to separate commands"
-                )
-            cell[test] = figures
-    names = " / ".join(tests)
+def summary(by_test: dict[str, dict[Row, dict[str, Cell]]]) -> str:
+    """One row per rule and rate, one figure per resistance test ("-" where it has none)."""
+    found = {test: counts(table) for test, table in by_test.items()}
+    names = " / ".join(by_test)
     lines = [
         f"| rule and rate | lowered: {names} | aborts: {names} | arms |",
         "|---|---|---|---|",
     ]
-    order = {r: i for i, r in enumerate(RULES)}
-    for rule, rate in sorted(found, key=lambda k: (order.get(k[0], len(RULES)), k[1] or 0.0)):
-        got = [found[(rule, rate)].get(test) for test in tests]
+    for rule in columns(*by_test.values()):
+        got = [found[test].get(rule) for test in by_test]
         figures = (" / ".join("-" if g is None else str(g[i]) for g in got) for i in range(3))
-        label = rule if rate is None else f"{rule}, {rate:g}"
-        lines.append(f"| {label} | " + " | ".join(figures) + " |")
+        lines.append(f"| {rule} | " + " | ".join(figures) + " |")
     return "\n".join(lines)
 
 
@@ -170,19 +182,20 @@ def main() -> None:
     parser.add_argument("runs", type=Path, nargs="+", help="dress or experiment output folders")
     parser.add_argument("--side", choices=("right", "left"), default="right")
     args = parser.parse_args()
-    runs = []
-    for run in args.runs:
-        try:
-            table = cells(run, args.side)
-        except DressingSimError as err:
-            parser.exit(2, f"error: {err}\n")
-        config = _config(run)
-        runs.append((resistance_test(config), rates(config), table))
-        print(f"{run} ({resistance_test(config)} test), {args.side} arm:\n\n{markdown(table)}\n")
+    runs: dict[str, list[Path]] = {}
+    tables: dict[str, list[dict[Row, dict[str, Cell]]]] = {}
     try:
-        print(summary(runs))
+        for run in args.runs:
+            test = resistance_test(_config(run))
+            runs.setdefault(test, []).append(run)
+            tables.setdefault(test, []).append(cells(run, args.side))
+        by_test = {test: merge(got) for test, got in tables.items()}
     except DressingSimError as err:
         parser.exit(2, f"error: {err}\n")
+    for test, table in by_test.items():
+        folders = ", ".join(map(str, runs[test]))
+        print(f"{test} test, {args.side} arm ({folders}):\n\n{markdown(table)}\n")
+    print(summary(by_test))
 
 
 if __name__ == "__main__":

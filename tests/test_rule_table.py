@@ -58,67 +58,59 @@ def test_cells_and_counts_by_hand(rt: ModuleType, tmp_path: Path) -> None:
         records,
         {
             "trial": {"optimiser": "sgd", "learning_rate": 0.02, "force": {"detect": "rising"}},
-            "learning_rates": {"sgd": 0.004, "adam": 0.02, "mine": 0.02},
+            "learning_rates": {"sgd": 0.004, "adam": 0.02},
         },
     )
     table = rt.cells(run)
-    # user2 before user10; built-in rules in their order, then the user's own.
+    # user2 before user10; built-in rules in their order, then the user's own (whose rate
+    # this config does not give).
     assert rt.markdown(table).splitlines() == [
-        "| user | adam | sgd | mine |",
+        "| user | adam, 0.02 | sgd, 0.004 | mine |",
         "|---|---|---|---|",
         "| user2 | abort 3: 0.070 -> 0.070 | t_max 8: 0.070 -> 0.070 |  |",
         "| user10 |  | abort 0: 0.050 -> 0.050 | converged 2: 0.050 -> 0.040 |",
     ]
     # Lowered compares the unrounded errors: 0.0699 is, 0.0705 is not.
-    assert rt.counts(table) == {"adam": (1, 1, 1), "sgd": (0, 1, 2), "mine": (1, 0, 1)}
+    assert rt.counts(table) == {
+        "adam, 0.02": (1, 1, 1),
+        "sgd, 0.004": (0, 1, 2),
+        "mine": (1, 0, 1),
+    }
     config = json.loads((run / "config.json").read_text())
     assert rt.resistance_test(config) == "rising"
-    assert rt.rates(config) == {"sgd": 0.004, "adam": 0.02, "mine": 0.02}
+    # One rule's run: its rate is the trial's.
+    assert rt.rates({"trial": {"optimiser": "rmsprop", "learning_rate": 0.002}}) == {
+        "rmsprop": 0.002
+    }
 
 
-def test_summary_puts_each_rate_on_its_own_row(rt: ModuleType, tmp_path: Path) -> None:
-    one = _run(
-        tmp_path / "one",
+def test_one_rule_per_run_merges_by_test(rt: ModuleType, tmp_path: Path) -> None:
+    sgd = _run(
+        tmp_path / "sgd",
         [_record("user1", 0, "sgd", _arm("converged", 2, 0.05, 0.04))],
         {"trial": {"optimiser": "sgd", "learning_rate": 0.004}},
     )
-    both = _run(
-        tmp_path / "both",
-        [
-            _record("user1", 0, "sgd", _arm("safety_abort", 1, 0.05, 0.06)),
-            _record("user1", 0, "adam", _arm("t_max", 8, 0.05, 0.03)),
-        ],
-        {
-            "trial": {"optimiser": "sgd", "learning_rate": 0.02, "force": {"direction": "signed"}},
-            "learning_rates": {"sgd": 0.02, "adam": 0.02},
-        },
+    sgd_signed = _run(
+        tmp_path / "sgd-signed",
+        [_record("user1", 0, "sgd", _arm("t_max", 8, 0.05, 0.03))],
+        {"trial": {"optimiser": "sgd", "learning_rate": 0.004, "force": {"direction": "signed"}}},
     )
-    runs = []
-    for run in (one, both):
-        config = json.loads((run / "config.json").read_text())
-        runs.append((rt.resistance_test(config), rt.rates(config), rt.cells(run)))
-    assert [name for name, _, _ in runs] == ["paper", "signed"]
-    assert rt.summary(runs).splitlines() == [
+    rms = _run(
+        tmp_path / "rms",
+        [_record("user1", 0, "rmsprop", _arm("safety_abort", 1, 0.05, 0.06))],
+        {"trial": {"optimiser": "rmsprop", "learning_rate": 0.002}},
+    )
+    paper = rt.merge([rt.cells(sgd), rt.cells(rms)])
+    assert rt.markdown(paper).splitlines()[0] == "| user | sgd, 0.004 | rmsprop, 0.002 |"
+    by_test = {"paper": paper, "signed": rt.cells(sgd_signed)}
+    assert rt.summary(by_test).splitlines() == [
         "| rule and rate | lowered: paper / signed | aborts: paper / signed | arms |",
         "|---|---|---|---|",
-        "| adam, 0.02 | - / 1 | - / 0 | - / 1 |",
-        "| sgd, 0.004 | 1 / - | 0 / - | 1 / - |",
-        "| sgd, 0.02 | - / 0 | - / 1 | - / 1 |",
+        "| sgd, 0.004 | 1 / 1 | 0 / 0 | 1 / 1 |",
+        "| rmsprop, 0.002 | 0 / - | 1 / - | 1 / - |",
     ]
-
-
-def test_runs_of_one_test_merge_and_may_not_repeat_a_rule(rt: ModuleType, tmp_path: Path) -> None:
-    rising = {"trial": {"force": {"detect": "rising"}}}
-    table_a = {("user1", 0): {"sgd": rt.Cell("converged", 2, 0.05, 0.04)}}
-    table_b = {("user1", 0): {"rmsprop": rt.Cell("safety_abort", 0, 0.05, 0.05)}}
-    a = (rt.resistance_test(rising), {"sgd": 0.004}, table_a)
-    b = (rt.resistance_test(rising), {"rmsprop": 0.002}, table_b)
-    assert rt.summary([a, b]).splitlines()[2:] == [
-        "| sgd, 0.004 | 1 | 0 | 1 |",
-        "| rmsprop, 0.002 | 0 | 1 | 1 |",
-    ]
-    with pytest.raises(DatasetError, match="two runs hold sgd at the same rate under the rising"):
-        rt.summary([a, a])
+    with pytest.raises(DatasetError, match=r"hold user1 seed 0 sgd, 0\.004: give them"):
+        rt.merge([rt.cells(sgd), rt.cells(sgd)])
 
 
 def test_several_seeds_name_the_seed(rt: ModuleType, tmp_path: Path) -> None:
