@@ -87,12 +87,19 @@ def aborts(run: Path) -> list[Abort]:
 
 
 def distinct(got: list[Abort]) -> list[Abort]:
-    """``got`` without repeats: an arm that aborts before its first resistance does the same
-    under every resistance test, so runs that differ only in the test repeat it."""
+    """``got`` without repeats, by user and the forces at the abort and while backing off.
+
+    Labels do not tell trials apart: an arm that aborts before its first resistance does the
+    same under every resistance test, and one that aborts before its second update does the
+    same under rules whose first step is the same (Adam and Adagrad step the learning rate per
+    axis, SGD and momentum the rate times the force). Of two copies the one with ``retreat``
+    is kept."""
     seen: dict[tuple[object, ...], Abort] = {}
     for a in got:
         back = None if a.backing_off is None else round(a.backing_off, 1)
-        seen.setdefault((a.user, a.optimiser, a.at_abort, a.part, back, a.backing_off_part), a)
+        key = (a.user, a.at_abort, a.part, back, a.backing_off_part)
+        if key not in seen or (a.retreat and not seen[key].retreat):
+            seen[key] = a
     return list(seen.values())
 
 

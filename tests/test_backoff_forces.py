@@ -70,6 +70,13 @@ def test_the_same_abort_in_two_runs_counts_once(bf: ModuleType) -> None:
     b = a._replace(backing_off=35.81)
     c = a._replace(user="user1")
     assert bf.distinct([a, b, c]) == [a, c]
+    # Another rule with the same first step gives the same trial; the copy that says where
+    # the retreat ended is kept, wherever it comes.
+    d = a._replace(optimiser="adagrad", retreat={"person_end": {"torso": 1.0}})
+    assert bf.distinct([a, d, c]) == [d, c]
+    assert bf.distinct([d, a]) == [d]
+    # A different force is a different trial.
+    assert len(bf.distinct([a, a._replace(at_abort=35.4)])) == 2
 
 
 def test_where_the_retreat_ended_by_hand(bf: ModuleType, tmp_path: Path) -> None:
