@@ -64,8 +64,8 @@ def check_record(rec: dict[str, Any], config: TrialConfig) -> int:
         assert not backoff or arm["termination"] == "safety_abort"
         for part, force in backoff.items():
             assert 0.0 <= force <= arm["peak_person"][part]
-        # The retreat's summary exists exactly when it pressed (or not) part by part, and its
-        # last tick is one of the ticks the peak is over.
+        # The retreat's summary exists exactly when the peaks have back-off ticks, and its
+        # last tick is one of them.
         retreat = arm["backoff"]
         assert bool(retreat) == bool(backoff)
         if retreat:
