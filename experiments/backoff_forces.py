@@ -153,6 +153,15 @@ def _retreat_lines(got: list[Abort], abort_tier: float) -> list[str]:
             f" ({min(start):.1f}-{max(start):.1f}) at the abort,"
             f" {statistics.median(end):.1f} cm at the last tick"
         )
+    counted = [r for _, _, r in ends if "above_abort" in r]
+    if counted:
+        above = [r["above_abort"] for r in counted]
+        ticks = [r["ticks"] for r in counted]
+        lines.append(
+            f"    ticks above the abort tier: some in {sum(a > 0 for a in above)};"
+            f" at most {max(above)} of {ticks[above.index(max(above))]},"
+            f" {sum(above)} of {sum(ticks)} in all"
+        )
     for key, when in (("sources_start", "at the abort"), ("sources_end", "at the last tick")):
         robot = [r[key]["robot"] for _, _, r in ends]
         cloth = [r[key]["cloth"] for _, _, r in ends]

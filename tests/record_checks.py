@@ -74,6 +74,10 @@ def check_record(rec: dict[str, Any], config: TrialConfig) -> int:
                 assert 0.0 <= force <= backoff[part]
             assert 0.0 < retreat["commanded"] <= config.rig.backoff + 1e-12
             assert retreat["ticks"] >= 1
+            # Some tick above the abort tier exactly when the largest back-off tick is.
+            above_tier = max(backoff.values()) > config.safety.abort
+            assert (retreat["above_abort"] > 0) == above_tier
+            assert retreat["above_abort"] <= retreat["ticks"]
             assert min(retreat["travel"], retreat["lag_start"], retreat["lag_end"]) >= 0.0
             for key in ("sources_start", "sources_end"):
                 assert retreat[key].keys() == {"cloth", "robot"}

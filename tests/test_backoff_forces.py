@@ -91,6 +91,7 @@ def test_where_the_retreat_ended_by_hand(bf: ModuleType, tmp_path: Path) -> None
                 "lag_start": 0.031,
                 "lag_end": 0.002,
                 "ticks": 50,
+                "above_abort": 2,
                 "person_end": {"torso": 16.0, "right_hand": 1.0},
                 "sources_start": {"cloth": 2.0, "robot": 30.0},
                 "sources_end": {"cloth": 1.0, "robot": 14.0},
@@ -106,6 +107,7 @@ def test_where_the_retreat_ended_by_hand(bf: ModuleType, tmp_path: Path) -> None
                 "lag_start": 0.005,
                 "lag_end": 0.004,
                 "ticks": 30,
+                "above_abort": 7,
                 "person_end": {"right_upper_arm": 36.0},
                 "sources_start": {"cloth": 20.0, "robot": 5.0},
                 "sources_end": {"cloth": 25.0, "robot": 3.0},
@@ -123,6 +125,7 @@ def test_where_the_retreat_ended_by_hand(bf: ModuleType, tmp_path: Path) -> None
     assert "lower than at the abort in 1, still above the abort tier in 1" in text
     assert "the gripper moved a median 1.6 cm (1.2-2.0) of the 4.0 cm commanded" in text
     assert "it lagged its target by a median 1.8 cm (0.5-3.1) at the abort, 0.3 cm at" in text
+    assert "ticks above the abort tier: some in 2; at most 7 of 30, 9 of 80 in all" in text
     assert (
         "at the abort, normal force on the person from the robot a median 17.5 N, "
         "from the cloth 11.0 N; the robot's the larger in 1"

@@ -162,3 +162,4 @@ def test_an_abort_after_a_detection_keeps_the_detection() -> None:
     steps = retreat["commanded"] / config.motion.step
     assert retreat["ticks"] - 1 < steps <= retreat["ticks"] + 1e-9
     assert retreat["person_end"][part] <= backoff[part]
+    assert (retreat["above_abort"] > 0) == (backoff[part] > config.safety.abort)

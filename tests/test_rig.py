@@ -134,6 +134,7 @@ def test_the_back_off_is_counted_in_the_peaks_and_apart() -> None:
         lag_start=0.03,
         lag_end=0.002,
         ticks=50,
+        above_abort=3,
         person_end={"torso": 2.0},
         sources_start={"cloth": 1.0, "robot": 3.0},
         sources_end={"cloth": 0.5, "robot": 1.0},

@@ -137,6 +137,8 @@ class BackOff:
     """The same at the retreat's last tick (m)."""
     ticks: int
     """Control ticks the retreat took."""
+    above_abort: int
+    """Of those, the ticks on which some part of the person took more than the abort tier."""
     person_end: dict[str, float]
     """Force per body part at the retreat's last tick (N)."""
     sources_start: dict[str, float]
@@ -152,6 +154,7 @@ class BackOff:
             "lag_start": self.lag_start,
             "lag_end": self.lag_end,
             "ticks": self.ticks,
+            "above_abort": self.above_abort,
             "person_end": dict(self.person_end),
             "sources_start": dict(self.sources_start),
             "sources_end": dict(self.sources_end),
@@ -545,6 +548,7 @@ class DressingRig:
         sources, gripper = self.contact_sources(), self.gripper(self.active)
         lag = float(np.linalg.norm(gripper - here))
         forces: dict[str, float] = {}
+        above = 0
         for k in range(1, n + 1):
             self.targets[self.active] = here + (back - here) * (k / n)
             self.ik.step(self.targets)
@@ -552,12 +556,14 @@ class DressingRig:
             # Not checked (it is already an abort) but counted: the peaks must include it.
             forces = self.person_forces()
             self.peaks.note_backoff(forces)
+            above += max(forces.values()) > self.safety.config.abort
         self.peaks.backoff = BackOff(
             commanded=float(np.linalg.norm(back - here)),
             travel=float(np.linalg.norm(self.gripper(self.active) - gripper)),
             lag_start=lag,
             lag_end=float(np.linalg.norm(self.gripper(self.active) - back)),
             ticks=n,
+            above_abort=above,
             person_end=forces,
             sources_start=sources,
             sources_end=self.contact_sources(),
