@@ -24,6 +24,13 @@ def _arm(termination: str, message: str, **fields: object) -> dict[str, object]:
     return {"termination": termination, "message": message, **fields}
 
 
+def _run(folder: Path, arms: list[dict[str, object]]) -> Path:
+    """A run folder of user1's Adam trials, one arm each."""
+    lines = [json.dumps({"user": "user1", "optimiser": "adam", "arms": [a]}) for a in arms]
+    (folder / "trials.jsonl").write_text("\n".join(lines) + "\n")
+    return folder
+
+
 def test_each_record_format_by_hand(bf: ModuleType, tmp_path: Path) -> None:
     arms = [
         # The field: it wins over the message, and names the most pressed part.
@@ -41,9 +48,7 @@ def test_each_record_format_by_hand(bf: ModuleType, tmp_path: Path) -> None:
         # Not an abort: ignored.
         _arm("converged", "", peak_person_backoff={}),
     ]
-    lines = [json.dumps({"user": "user1", "optimiser": "adam", "arms": [a]}) for a in arms]
-    (tmp_path / "trials.jsonl").write_text("\n".join(lines) + "\n")
-    got = bf.aborts(tmp_path)
+    got = bf.aborts(_run(tmp_path, arms))
     assert [(a.at_abort, a.backing_off, a.backing_off_part) for a in got] == [
         (36.0, 40.04, "torso"),
         (35.5, 30.2, "right_hand"),
@@ -116,9 +121,7 @@ def test_where_the_retreat_ended_by_hand(bf: ModuleType, tmp_path: Path) -> None
         # Before the field: counted above, not here.
         _arm("safety_abort", AT.format(41.0), peak_person_backoff={"torso": 40.0}),
     ]
-    lines = [json.dumps({"user": "user1", "optimiser": "adam", "arms": [a]}) for a in arms]
-    (tmp_path / "trials.jsonl").write_text("\n".join(lines) + "\n")
-    got = bf.aborts(tmp_path)
+    got = bf.aborts(_run(tmp_path, arms))
     assert [a.at_end for a in got] == [16.0, 36.0, None]
     text = bf.summary(got, 35.0)
     assert "at the retreat's last tick (2 recorded): a median 26.0 N, 16.0-36.0 N" in text
