@@ -545,8 +545,8 @@ class DressingRig:
             return ("", 0.0)
         back = here + direction * min(1.0, self.config.backoff / dist)
         n = max(1, math.ceil(min(dist, self.config.backoff) / self.motion.step))
-        sources, gripper = self.contact_sources(), self.gripper(self.active)
-        lag = float(np.linalg.norm(gripper - here))
+        sources, at_abort = self.contact_sources(), self.gripper(self.active)
+        lag = float(np.linalg.norm(at_abort - here))
         forces: dict[str, float] = {}
         above = 0
         for k in range(1, n + 1):
@@ -557,11 +557,12 @@ class DressingRig:
             forces = self.person_forces()
             self.peaks.note_backoff(forces)
             above += max(forces.values()) > self.safety.config.abort
+        end = self.gripper(self.active)
         self.peaks.backoff = BackOff(
             commanded=float(np.linalg.norm(back - here)),
-            travel=float(np.linalg.norm(self.gripper(self.active) - gripper)),
+            travel=float(np.linalg.norm(end - at_abort)),
             lag_start=lag,
-            lag_end=float(np.linalg.norm(self.gripper(self.active) - back)),
+            lag_end=float(np.linalg.norm(end - back)),
             ticks=n,
             above_abort=above,
             person_end=forces,
