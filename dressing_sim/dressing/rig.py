@@ -22,7 +22,7 @@ import math
 import time
 from collections import deque
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import mujoco
 import numpy as np
@@ -148,17 +148,7 @@ class BackOff:
     """The same at the retreat's last tick (N)."""
 
     def to_dict(self) -> dict[str, object]:
-        return {
-            "commanded": self.commanded,
-            "travel": self.travel,
-            "lag_start": self.lag_start,
-            "lag_end": self.lag_end,
-            "ticks": self.ticks,
-            "above_abort": self.above_abort,
-            "person_end": dict(self.person_end),
-            "sources_start": dict(self.sources_start),
-            "sources_end": dict(self.sources_end),
-        }
+        return asdict(self)
 
 
 @dataclass
