@@ -82,7 +82,36 @@ def check_record(rec: dict[str, Any], config: TrialConfig) -> int:
             for key in ("sources_start", "sources_end"):
                 assert retreat[key].keys() == {"cloth", "robot"}
                 assert min(retreat[key].values()) >= 0.0
+        check_tracking(arm)
     assert rec["peak_person_force_sustained"] <= rec["peak_person_force"]
     assert rec["energy"] == pytest.approx(sum(sum(a["energies"]) for a in rec["arms"]))
     assert rec["termination"] in TERMINATIONS
     return detections
+
+
+def check_tracking(arm: dict[str, Any]) -> None:
+    """The gripper-lag summary against itself and the detections it covers."""
+    tracking = arm["tracking"]
+    assert tracking.keys() == {"watched", "unwatched"}
+    for phase in tracking.values():
+        if phase["ticks"] == 0:
+            assert all(v == 0.0 for k, v in phase.items() if k != "ticks")
+            continue
+        for key in ("lag", "ik", "servo", "behind"):
+            assert phase[f"{key}_median"] <= phase[f"{key}_p90"] <= phase[f"{key}_max"]
+        assert phase["lag_median"] >= 0.0 and phase["ik_median"] >= 0.0
+        assert phase["servo_median"] >= 0.0
+        # Tick by tick: the component along the motion is at most the distance, and the
+        # distance at most its two parts (so the largest at most the largest parts').
+        for q in ("median", "p90", "max"):
+            assert phase[f"behind_{q}"] <= phase[f"lag_{q}"]
+        assert phase["lag_max"] <= phase["ik_max"] + phase["servo_max"] + 1e-12
+    # Each resistance is one of the watched ticks: its gripper trailed its point by no more
+    # than the largest watched lag.
+    grippers = arm["resistance_grippers"]
+    assert len(grippers) == len(arm["detections"])
+    watched = tracking["watched"]
+    assert not grippers or watched["ticks"] > 0
+    for gripper, det in zip(grippers, arm["detections"], strict=True):
+        lag = float(np.linalg.norm(np.array(det["point"]) - np.array(gripper)))
+        assert lag <= watched["lag_max"] + 1e-12

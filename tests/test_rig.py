@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+import pytest
 
 from dressing_sim.dressing.motion import MotionConfig, RobotIK, arm_collision_geoms
 from dressing_sim.dressing.person import PersonFollower
-from dressing_sim.dressing.rig import BackOff, Peaks, SafetyAbort
+from dressing_sim.dressing.rig import BackOff, Peaks, SafetyAbort, Tracking
 from dressing_sim.dressing.trial import TrialConfig, grip_offset, make_rig
 from dressing_sim.scene.compose import SceneOptions, build_scene
 from dressing_sim.scene.human import SEGMENTS, SENSED_PARTS, SIDES
@@ -141,3 +142,58 @@ def test_the_back_off_is_counted_in_the_peaks_and_apart() -> None:
     )
     peaks.reset()
     assert peaks.person_backoff == {} and peaks.person == {} and peaks.backoff is None
+
+
+def test_tracking_summarises_each_phase_by_hand() -> None:
+    tracking = Tracking()
+    x = np.array([1.0, 0.0, 0.0])
+    target = np.zeros(3)
+    # Watched: the gripper 3 cm behind along x with IK 1 cm short of the target, then
+    # 4 cm to the side with IK on the target.
+    tracking.note(
+        watched=True,
+        direction=x,
+        target=target,
+        ik_endpoint=np.array([-0.01, 0.0, 0.0]),
+        gripper=np.array([-0.03, 0.0, 0.0]),
+    )
+    tracking.note(
+        watched=True, direction=x, target=target, ik_endpoint=target, gripper=np.array([0, 0.04, 0])
+    )
+    out = tracking.to_dict()
+    watched, unwatched = out["watched"], out["unwatched"]
+    assert watched["ticks"] == 2 and unwatched["ticks"] == 0
+    assert watched["lag_median"] == pytest.approx(0.035)
+    assert watched["lag_p90"] == pytest.approx(0.039)  # 0.03 + 0.9 * 0.01
+    assert watched["lag_max"] == pytest.approx(0.04)
+    assert watched["ik_max"] == pytest.approx(0.01) and watched["ik_median"] == pytest.approx(0.005)
+    assert watched["servo_max"] == pytest.approx(0.04)
+    assert watched["behind_max"] == pytest.approx(0.03) and watched["behind_median"] == 0.015
+    assert all(v == 0.0 for k, v in unwatched.items() if k != "ticks")
+    tracking.reset()
+    assert tracking.to_dict()["watched"]["ticks"] == 0
+
+
+def test_move_line_tracks_the_gripper_behind_its_target() -> None:
+    profile = builtin_user("user1")
+    config = TrialConfig(jacket="coarse")
+    scene = build_scene(profile.body, SceneOptions(jacket="coarse"))
+    rig = make_rig(scene, PersonFollower(profile, grip_offset(scene)), config)
+    up = rig.targets["right"] + np.array([0.0, 0.0, 0.05])
+    before = rig.ticks
+    rig.move_line(up, watch=False)
+    free = rig.tracking.to_dict()
+    # Every tick of the motion, to arrival, and none watched.
+    assert free["unwatched"]["ticks"] == rig.ticks - before > 50
+    assert free["watched"]["ticks"] == 0
+    # IK's own model keeps up in free space; the simulated arm trails it, behind its motion.
+    assert free["unwatched"]["ik_max"] < 1e-3
+    assert free["unwatched"]["behind_median"] > 0.0
+    assert np.linalg.norm(rig.gripper("right") - up) <= free["unwatched"]["lag_max"]
+    rig.hold(0.1)  # not a motion
+    assert rig.tracking.to_dict() == free
+    before = rig.ticks
+    rig.move_line(up - np.array([0.0, 0.0, 0.02]), watch=True, threshold=1e6)
+    after = rig.tracking.to_dict()
+    assert after["watched"]["ticks"] == rig.ticks - before > 20
+    assert after["unwatched"] == free["unwatched"]

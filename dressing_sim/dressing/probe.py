@@ -77,6 +77,9 @@ class PhysicsProbe:
         """Per resistance returned, in order: the windowed change F it was detected on (N),
         positive for a force that grew, negative for one that fell (which only
         ``detect="both"``, the paper's test, counts)."""
+        self.grippers: list[list[float]] = []
+        """Per resistance returned, in order: where the simulated gripper endpoint was (m,
+        world). The returned point is its target, which the endpoint trails."""
 
     @property
     def dim(self) -> int:
@@ -109,6 +112,7 @@ class PhysicsProbe:
             return None
         self.sources.append({k: round(v, 3) for k, v in rig.contact_sources().items()})
         self.changes.append(float(sample.F))
+        self.grippers.append(rig.gripper(rig.active).tolist())
         return Resistance(
             point=here,
             force=rig.force_config.vector(sample.F, sample.F_axes),

@@ -151,6 +151,64 @@ class BackOff:
         return asdict(self)
 
 
+class Tracking:
+    """How far the active gripper endpoint trails its target in a motion (m).
+
+    Collected on the ticks of :meth:`DressingRig.move_line` (the target's line and the
+    settling at its end; not the retreat after an abort), apart for watched motions
+    (Algorithm 1's, where resistance is detected) and unwatched ones (the approach, the final
+    path's run), since the last :meth:`reset`. The target leads: IK moves its own model of
+    the robot towards it within its limits, joint velocities and collision avoidance (``ik``:
+    the target to IK's endpoint), and the position actuators make the simulated robot follow
+    IK's joint angles (``servo``: IK's endpoint to the simulated one). ``lag`` is the two
+    together, and ``behind`` its component along the motion: positive when the gripper trails
+    its target. Reading these changes nothing in the simulation.
+    """
+
+    PHASES = ("watched", "unwatched")
+
+    def __init__(self) -> None:
+        self._values: dict[str, dict[str, list[float]]] = {}
+        self.reset()
+
+    def reset(self) -> None:
+        self._values = {
+            phase: {"lag": [], "ik": [], "servo": [], "behind": []} for phase in self.PHASES
+        }
+
+    def note(
+        self,
+        *,
+        watched: bool,
+        direction: np.ndarray,
+        target: np.ndarray,
+        ik_endpoint: np.ndarray,
+        gripper: np.ndarray,
+    ) -> None:
+        """One tick: ``direction`` is the motion's unit vector (zero when the target stays
+        put), the rest positions (m)."""
+        values = self._values["watched" if watched else "unwatched"]
+        trail = target - gripper
+        values["lag"].append(float(np.linalg.norm(trail)))
+        values["ik"].append(float(np.linalg.norm(target - ik_endpoint)))
+        values["servo"].append(float(np.linalg.norm(ik_endpoint - gripper)))
+        values["behind"].append(float(trail @ direction))
+
+    def to_dict(self) -> dict[str, dict[str, float]]:
+        """Per phase: the ticks counted, then the median, 90th percentile and largest value
+        of each distance (m; all 0 for a phase without ticks)."""
+        out: dict[str, dict[str, float]] = {}
+        for phase, values in self._values.items():
+            summary: dict[str, float] = {"ticks": len(values["lag"])}
+            for key, v in values.items():
+                a = np.asarray(v) if v else np.zeros(1)
+                summary[f"{key}_median"] = float(np.median(a))
+                summary[f"{key}_p90"] = float(np.percentile(a, 90))
+                summary[f"{key}_max"] = float(a.max())
+            out[phase] = summary
+        return out
+
+
 @dataclass
 class Peaks:
     """Largest forces seen (N) since the last :meth:`reset`.
@@ -271,6 +329,8 @@ class DressingRig:
         self._anchor = {k: v.copy() for k, v in self.targets.items()}
         self.timing = Timing()
         self.peaks = Peaks(window=self.force_config.window)
+        self.tracking = Tracking()
+        self._line: tuple[np.ndarray, bool] | None = None  # move_line's direction, watch
         self._square: np.ndarray | None = None
         self.ticks = 0
         self.last_sample: ForceSample | None = None
@@ -397,6 +457,15 @@ class DressingRig:
         if self.fault is not None:  # after the controls are written, so it can spoil them
             self.fault(self)
         self._advance()
+        if self._line is not None:
+            direction, watched = self._line
+            self.tracking.note(
+                watched=watched,
+                direction=direction,
+                target=self.targets[self.active],
+                ik_endpoint=self.ik.endpoint(self.active),
+                gripper=self.gripper(self.active),
+            )
         sample = self.pipeline.update(self.reading(self.active))
         forces = self.person_forces()
         tier = self.safety.check(sample.F, forces)
@@ -505,6 +574,7 @@ class DressingRig:
         length = float(np.linalg.norm(goal - start))
         n = max(1, math.ceil(length / self.motion.step))
         limit = threshold if threshold is not None else self.force_config.threshold
+        self._line = ((goal - start) / max(length, 1e-12), watch)  # zero for no line
         try:
             for k in range(1, n + 1):
                 self.targets[self.active] = start + (goal - start) * (k / n)
@@ -520,6 +590,8 @@ class DressingRig:
                     return sample
         except SafetyAbort as err:
             raise err.backed_off(*self._back_off(start)) from None
+        finally:
+            self._line = None
         return None
 
     def _back_off(self, start: np.ndarray) -> tuple[str, float]:

@@ -30,7 +30,7 @@ from dressing_sim.dressing.faults import FaultConfig, FaultInjector
 from dressing_sim.dressing.motion import MotionConfig
 from dressing_sim.dressing.person import PersonFollower
 from dressing_sim.dressing.probe import PhysicsProbe, Snapshot
-from dressing_sim.dressing.rig import DressingRig, RigConfig
+from dressing_sim.dressing.rig import DressingRig, RigConfig, Tracking
 from dressing_sim.errors import ConfigError, InvalidName, ProbeAborted
 from dressing_sim.io import json_plain
 from dressing_sim.optim.algorithm import OptimisationResult, OptimiserConfig, optimise_path
@@ -241,6 +241,12 @@ class ArmRecord:
     empty without one). ``peak_person`` counts it too."""
     backoff: dict[str, Any] = field(default_factory=dict)
     """What that retreat did (:class:`~dressing_sim.dressing.rig.BackOff`; empty without one)."""
+    grippers: list[list[float]] = field(default_factory=list)
+    """Per resistance the probe returned: where the simulated gripper endpoint was (m, world).
+    The detection's ``point`` is its target, where Algorithm 1 puts the waypoint."""
+    tracking: dict[str, dict[str, float]] = field(default_factory=lambda: Tracking().to_dict())
+    """How far the gripper trailed its moving target (:class:`~dressing_sim.dressing.rig.Tracking`;
+    no ticks for an arm that did not move)."""
 
     def to_dict(self) -> dict[str, Any]:
         res = self.result
@@ -274,6 +280,8 @@ class ArmRecord:
             "perceived": self.perceived,
             "resistance_sources": self.sources,
             "resistance_changes": self.changes,
+            "resistance_grippers": self.grippers,
+            "tracking": self.tracking,
         }
         return out
 
@@ -519,6 +527,7 @@ def _dress_arm(
     scene = rig.scene
     rig.set_active(side)
     rig.peaks.reset()
+    rig.tracking.reset()
     # The context first: iteration 0 then clears this arm's, not the other arm's, detections.
     sink.set_context(side=side)
     sink.set_time(iteration=0)
@@ -527,6 +536,7 @@ def _dress_arm(
     executed: list[list[list[float]]] = []
     sources: list[dict[str, float]] = []
     changes: list[float] = []
+    grippers: list[list[float]] = []
     result: OptimisationResult | None = None
     termination, message = "converged", ""
     try:
@@ -534,7 +544,7 @@ def _dress_arm(
         w0 = plan.initial_path
         approach(rig, person, side, plan.start_pose, w0, config)
         probe = PhysicsProbe(rig, w0[0])
-        sources, changes = probe.sources, probe.changes
+        sources, changes, grippers = probe.sources, probe.changes, probe.grippers
 
         def on_iteration(t: int, path: np.ndarray, energy: float, dets: list[Any]) -> None:
             executed.append([p.tolist() for p in probe.executed])
@@ -583,6 +593,8 @@ def _dress_arm(
         rig.peaks.wrist_before_tare,
         dict(rig.peaks.person_backoff),
         rig.peaks.backoff.to_dict() if rig.peaks.backoff is not None else {},
+        grippers,
+        rig.tracking.to_dict(),
     )
 
 
