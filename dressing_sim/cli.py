@@ -464,6 +464,9 @@ class TrialArgs:
     w0_offset: float = 0.0
     """Move W0's elbow and shoulder this far below the perceived arm (m): a controlled
     perception error; 0-0.2."""
+    resistance_point: str = "target"
+    """Point a resistance returns to Algorithm 1: target (the commanded gripper point, the
+    default) or gripper (where the simulated gripper is, about 1 cm behind)."""
     beyond_jacket_reach: bool = False
     """Dress the left arm even when the jacket does not reach it (the robot drags the dressed
     side across the back); to study that failure."""
@@ -492,6 +495,7 @@ class TrialArgs:
             safety=SafetyConfig(warn=self.warn, abort=self.abort),
             approach=self.approach,
             w0_offset=self.w0_offset,
+            resistance_point=self.resistance_point,
             beyond_jacket_reach=self.beyond_jacket_reach,
         )
 

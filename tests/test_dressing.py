@@ -134,6 +134,7 @@ def test_the_summary_file_is_strict_json(records: list[dict[str, Any]], tmp_path
         ({"w0_offset": -0.01}, "w0_offset"),
         ({"w0_offset": 0.5}, "w0_offset"),
         ({"beyond_jacket_reach": "yes"}, "beyond_jacket_reach"),
+        ({"resistance_point": "elbow"}, "resistance_point"),
         ({"force": ForceConfig(threshold=15.0)}, "threshold"),
         ({"force": ForceConfig(rate_hz=50.0)}, "force.rate_hz"),
         ({"force": ForceConfig(noise_std=1.0)}, "force.noise_std"),

@@ -8,8 +8,10 @@ import pytest
 
 from dressing_sim.dressing.motion import MotionConfig, RobotIK, arm_collision_geoms
 from dressing_sim.dressing.person import PersonFollower
+from dressing_sim.dressing.probe import RESISTANCE_POINTS, PhysicsProbe
 from dressing_sim.dressing.rig import BackOff, Peaks, SafetyAbort, Tracking
 from dressing_sim.dressing.trial import TrialConfig, grip_offset, make_rig
+from dressing_sim.errors import InvalidName
 from dressing_sim.scene.compose import SceneOptions, build_scene
 from dressing_sim.scene.human import SEGMENTS, SENSED_PARTS, SIDES
 from dressing_sim.scene.robot import load_baxter_spec, solve_arm_pose
@@ -197,3 +199,23 @@ def test_move_line_tracks_the_gripper_behind_its_target() -> None:
     after = rig.tracking.to_dict()
     assert after["watched"]["ticks"] == rig.ticks - before > 20
     assert after["unwatched"] == free["unwatched"]
+
+
+def test_the_probe_returns_the_target_or_where_the_gripper_is() -> None:
+    profile = builtin_user("user1")
+    config = TrialConfig(jacket="coarse")
+    scene = build_scene(profile.body, SceneOptions(jacket="coarse"))
+    rig = make_rig(scene, PersonFollower(profile, grip_offset(scene)), config)
+    rig.tare()
+    start = rig.targets["right"].copy()
+    for point in RESISTANCE_POINTS:
+        probe = PhysicsProbe(rig, start, point=point)
+        # At 0.01 N the sensor noise alone is a resistance within a tick or two.
+        hit = probe.move_towards(start + np.array([0.0, 0.0, 0.05]), 0.01)
+        assert hit is not None
+        target, gripper = rig.targets["right"], rig.gripper("right")
+        assert not np.array_equal(target, gripper)  # the gripper trails its target
+        np.testing.assert_array_equal(hit.point, target if point == "target" else gripper)
+        assert probe.grippers == [gripper.tolist()]
+    with pytest.raises(InvalidName, match="valid values are: target, gripper"):
+        PhysicsProbe(rig, start, point="elbow")

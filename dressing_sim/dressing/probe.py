@@ -5,9 +5,10 @@ distance oracle implements, so ``optimise_path`` runs unchanged on either.
 
 * ``move_towards(goal, threshold)`` moves the active gripper in a straight line at the set
   speed while the force pipeline watches every 100 Hz sample, and stops at the first sample
-  whose windowed force |F| exceeds ``threshold``. It returns the commanded gripper point there,
-  the windowed per-axis force (Fx, Fy, Fz) in the paper's gripper-force axes as the update
-  direction, and |F| as the magnitude.
+  whose windowed force |F| exceeds ``threshold``. It returns the commanded gripper point there
+  (or, with ``point="gripper"``, where the simulated gripper is: it trails the commanded
+  point by about a centimetre), the windowed per-axis force (Fx, Fy, Fz) in the paper's
+  gripper-force axes as the update direction, and |F| as the magnitude.
 * ``move_to(point)`` relocates the gripper without watching. Relocating to the path's start
   (the hand) begins a new iteration: the scene is restored to the state saved when the
   gripper first arrived at the hand with the armhole around it. On the robot this is taking
@@ -25,9 +26,14 @@ import mujoco
 import numpy as np
 
 from dressing_sim.dressing.rig import DressingRig
+from dressing_sim.errors import InvalidName
 from dressing_sim.optim.probe import Resistance
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+
+RESISTANCE_POINTS = ("target", "gripper")
+"""What a resistance's point is: the gripper's commanded target (the default) or where the
+simulated gripper endpoint is."""
 
 
 class Snapshot:
@@ -61,9 +67,13 @@ class PhysicsProbe:
         start: np.ndarray,
         *,
         step: float = 0.02,
+        point: str = "target",
         on_restart: Callable[[], None] | None = None,
     ) -> None:
+        if point not in RESISTANCE_POINTS:
+            raise InvalidName("resistance_point", point, RESISTANCE_POINTS)
         self.rig = rig
+        self._point = point
         self._start = np.asarray(start, dtype=float).copy()
         self._step = float(step)
         self._snapshot = Snapshot(rig)
@@ -110,11 +120,12 @@ class PhysicsProbe:
         self.executed.append(here)
         if sample is None:
             return None
+        gripper = rig.gripper(rig.active)
         self.sources.append({k: round(v, 3) for k, v in rig.contact_sources().items()})
         self.changes.append(float(sample.F))
-        self.grippers.append(rig.gripper(rig.active).tolist())
+        self.grippers.append(gripper.tolist())
         return Resistance(
-            point=here,
+            point=gripper if self._point == "gripper" else here,
             force=rig.force_config.vector(sample.F, sample.F_axes),
             magnitude=abs(sample.F),
             at_goal=bool(np.linalg.norm(here - goal) < 0.5 * rig.motion.step),

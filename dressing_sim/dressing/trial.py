@@ -29,7 +29,7 @@ from dressing_sim._checks import boolean, integer, real
 from dressing_sim.dressing.faults import FaultConfig, FaultInjector
 from dressing_sim.dressing.motion import MotionConfig
 from dressing_sim.dressing.person import PersonFollower
-from dressing_sim.dressing.probe import PhysicsProbe, Snapshot
+from dressing_sim.dressing.probe import RESISTANCE_POINTS, PhysicsProbe, Snapshot
 from dressing_sim.dressing.rig import DressingRig, RigConfig, Tracking
 from dressing_sim.errors import ConfigError, InvalidName, ProbeAborted
 from dressing_sim.io import json_plain
@@ -91,6 +91,10 @@ class TrialConfig:
     """Moves W0's elbow and shoulder waypoints this far below the perceived upper arm (m),
     perpendicular to it; the hand stays. A controlled perception error (the arm seen too low)
     for perturbation studies and regression baselines; 0-0.2, 0 (off) by default."""
+    resistance_point: str = "target"
+    """The point a resistance returns to Algorithm 1, which moves it: "target" (the
+    gripper's commanded point, the default) or "gripper" (where the simulated gripper
+    endpoint is; it trails the target by about 1 cm, see ``tracking`` in the records)."""
     beyond_jacket_reach: bool = False
     """Dress the second arm even when its start is farther from the dressed side than the
     jacket reaches (``rig.tether``). The robot then drags the dressed side across the back,
@@ -103,6 +107,8 @@ class TrialConfig:
             raise InvalidName("jacket", self.jacket, JACKET_RESOLUTIONS)
         if self.perception not in PERCEPTION_MODES:
             raise InvalidName("perception", self.perception, PERCEPTION_MODES)
+        if self.resistance_point not in RESISTANCE_POINTS:
+            raise InvalidName("resistance_point", self.resistance_point, RESISTANCE_POINTS)
         real("learning_rate", self.learning_rate, *LEARNING_RATES, "m")
         real("tau_energy", self.tau_energy, 0.0, 1e6, "N")
         real("sensor_noise", self.sensor_noise, 0.0, 5.0, "N")
@@ -543,7 +549,7 @@ def _dress_arm(
         # The person moves the hand to the start while the robot waits.
         w0 = plan.initial_path
         approach(rig, person, side, plan.start_pose, w0, config)
-        probe = PhysicsProbe(rig, w0[0])
+        probe = PhysicsProbe(rig, w0[0], point=config.resistance_point)
         sources, changes, grippers = probe.sources, probe.changes, probe.grippers
 
         def on_iteration(t: int, path: np.ndarray, energy: float, dets: list[Any]) -> None:
