@@ -82,14 +82,14 @@ def check_record(rec: dict[str, Any], config: TrialConfig) -> int:
             for key in ("sources_start", "sources_end"):
                 assert retreat[key].keys() == {"cloth", "robot"}
                 assert min(retreat[key].values()) >= 0.0
-        check_tracking(arm)
+        check_tracking(arm, config.resistance_point)
     assert rec["peak_person_force_sustained"] <= rec["peak_person_force"]
     assert rec["energy"] == pytest.approx(sum(sum(a["energies"]) for a in rec["arms"]))
     assert rec["termination"] in TERMINATIONS
     return detections
 
 
-def check_tracking(arm: dict[str, Any]) -> None:
+def check_tracking(arm: dict[str, Any], resistance_point: str = "target") -> None:
     """The gripper-lag summary against itself and the detections it covers."""
     tracking = arm["tracking"]
     assert tracking.keys() == {"watched", "unwatched"}
@@ -115,3 +115,5 @@ def check_tracking(arm: dict[str, Any]) -> None:
     for gripper, det in zip(grippers, arm["detections"], strict=True):
         lag = float(np.linalg.norm(np.array(det["point"]) - np.array(gripper)))
         assert lag <= watched["lag_max"] + 1e-12
+        if resistance_point == "gripper":
+            assert det["point"] == gripper

@@ -89,7 +89,8 @@ class PhysicsProbe:
         ``detect="both"``, the paper's test, counts)."""
         self.grippers: list[list[float]] = []
         """Per resistance returned, in order: where the simulated gripper endpoint was (m,
-        world). The returned point is its target, which the endpoint trails."""
+        world). The returned point is the endpoint's target, which it trails, unless
+        ``point="gripper"``, when it is this."""
 
     @property
     def dim(self) -> int:

@@ -249,7 +249,8 @@ class ArmRecord:
     """What that retreat did (:class:`~dressing_sim.dressing.rig.BackOff`; empty without one)."""
     grippers: list[list[float]] = field(default_factory=list)
     """Per resistance the probe returned: where the simulated gripper endpoint was (m, world).
-    The detection's ``point`` is its target, where Algorithm 1 puts the waypoint."""
+    The detection's ``point``, which Algorithm 1 moves, is the endpoint's target, or this with
+    ``resistance_point="gripper"``."""
     tracking: dict[str, dict[str, float]] = field(default_factory=lambda: Tracking().to_dict())
     """How far the gripper trailed its moving target (:class:`~dressing_sim.dressing.rig.Tracking`;
     no ticks for an arm that did not move)."""
