@@ -47,31 +47,33 @@ def _cm(values: list[float]) -> str:
     return f"{statistics.median(cm):.2f} cm ({min(cm):.2f}-{max(cm):.2f})"
 
 
+def _phase_lines(phase: str, moved: list[dict[str, float]]) -> list[str]:
+    """The lines of one phase over the arms that moved in it (``moved``: their summaries)."""
+    ticks = sum(int(p["ticks"]) for p in moved)
+
+    def over(key: str) -> str:
+        return _cm([p[key] for p in moved])
+
+    def largest(key: str) -> str:
+        return f"{max(p[key] for p in moved) * 100:.2f}"
+
+    return [
+        f"  {phase} motions, {len(moved)} arms, {ticks} ticks: the arms' median distance"
+        f" {over('lag_median')}, 90th percentile {over('lag_p90')},"
+        f" largest {largest('lag_max')} cm",
+        f"    medians of IK's part {over('ik_median')}, of the servos'"
+        f" {over('servo_median')}, along the motion (behind) {over('behind_median')}",
+        f"    90th percentiles of IK's part {over('ik_p90')}, of the servos'"
+        f" {over('servo_p90')}; largest {largest('ik_max')} and {largest('servo_max')} cm",
+    ]
+
+
 def summary(got: list[dict[str, Any]]) -> str:
     """The figures over the arms ``got``, one line each."""
     lines = []
     for phase in ("watched", "unwatched"):
         moved = [a["tracking"][phase] for a in got if a["tracking"][phase]["ticks"] > 0]
-        if not moved:
-            lines.append(f"  {phase} motions: none")
-            continue
-        ticks = sum(int(p["ticks"]) for p in moved)
-
-        def over_arms(key: str, arms: list[dict[str, float]] = moved) -> str:
-            return _cm([p[key] for p in arms])
-
-        largest = max(p["lag_max"] for p in moved) * 100
-        lines += [
-            f"  {phase} motions, {len(moved)} arms, {ticks} ticks: the arms' median distance"
-            f" {over_arms('lag_median')}, 90th percentile {over_arms('lag_p90')},"
-            f" largest {largest:.2f} cm",
-            f"    medians of IK's part {over_arms('ik_median')}, of the servos'"
-            f" {over_arms('servo_median')}, along the motion (behind) {over_arms('behind_median')}",
-            f"    90th percentiles of IK's part {over_arms('ik_p90')}, of the servos'"
-            f" {over_arms('servo_p90')}; largest"
-            f" {max(p['ik_max'] for p in moved) * 100:.2f} and"
-            f" {max(p['servo_max'] for p in moved) * 100:.2f} cm",
-        ]
+        lines += _phase_lines(phase, moved) if moved else [f"  {phase} motions: none"]
     at = [v for a in got for v in resistance_lags(a)]
     lines.append(
         f"  at {len(at)} resistances: the gripper " + _cm(at) + " from the returned point"
