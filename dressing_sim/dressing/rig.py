@@ -131,8 +131,9 @@ class BackOff:
     travel: float
     """How far the gripper endpoint moved meanwhile (m, abort to last tick, straight line)."""
     lag_start: float
-    """How far the gripper endpoint was from its target at the abort (m): the position
-    actuators' tracking error, which the retreat of the target first takes up."""
+    """How far the gripper endpoint was from its target at the abort (m): IK's and the
+    position actuators' tracking error together (:class:`Tracking` splits them in motion),
+    which the retreat of the target first takes up."""
     lag_end: float
     """The same at the retreat's last tick (m)."""
     ticks: int
