@@ -1,0 +1,250 @@
+"""Which of IK's limits hold a gripper back from its target, per user (a diagnostic).
+
+    .venv/bin/python experiments/ik_limits.py [--users user1 user4] [--w0-offset 0.1]
+        [--jacket coarse] [--seed 0] [--held 0.01]
+
+``tracking`` in a trial's record splits how far the gripper trails its target into IK's part
+and the servos' (``experiments/gripper_lag.py``). In Table II IK's part is nil; from a W0 10 cm
+below the true path it is centimetres. This runs one trial per user with IK watched at every
+control tick (``RobotIK.step``; perception's reach checks and other pose solves are not
+counted): before the step it takes IK's endpoint's distance from its target, per gripper, and
+after the solve it evaluates every limit the solve had (joint range, joint speed, collision
+avoidance) at the same configuration and keeps the rows the step left without slack. The
+solve is mink's own, unchanged, so the trial is the one ``dressing-sim dress`` runs (this
+prints whether its record equals a plain run's, wall times aside).
+
+A step is *held back* when IK's endpoint was further than ``--held`` from its target before
+it (the target advances 1 mm per tick, so an IK that keeps up is about that far). For the
+right arm's held-back steps this prints how many had each kind of limit tight on that arm's
+joints, the rows tight most often, and how many had none (then the position task gave way
+to the others: the fixed gripper orientation, the posture). docs/physics.md quotes the
+figures ("Which limit holds IK back").
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+from collections import Counter
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
+import mink
+import mujoco
+import numpy as np
+
+from dressing_sim.dressing.motion import StepCollisionLimit, arm_collision_geoms
+from dressing_sim.dressing.trial import TrialConfig, run_trial
+from dressing_sim.errors import ConfigError, InvalidName
+from dressing_sim.scene.compose import DressingScene, SceneOptions, build_scene
+from dressing_sim.scene.robot import ARM_JOINTS, SIDES
+from dressing_sim.users import USER_NAMES, builtin_user
+
+#: The record's fields that depend on the machine (``run_trial``'s docstring).
+MACHINE = ("wall_time", "timing")
+#: A row counts as tight when the step leaves less slack than this (rad, or m for collisions):
+#: daqp leaves an active row within about 1e-6 of its bound, either side. Over 300 steps
+#: against the head and outwards, 2,600 of 26,000 rows were that close, 20 were 1e-6 to 1e-4
+#: off and the rest further.
+SLACK = 1e-5
+
+
+class Row(NamedTuple):
+    """One inequality row of a limit."""
+
+    kind: str
+    """joint range, joint speed, or collision with the person / the robot's body / between
+    the arms."""
+    name: str
+    """The joint and bound, or the two geoms."""
+    what: str
+    """What holds the arm: the joint, or the geom it is kept off (the other arm's)."""
+
+
+@dataclass
+class Watched:
+    """Per side: the steps taken, the held-back ones and the tight limits on those."""
+
+    held: float
+    steps: Counter[str] = field(default_factory=Counter)
+    held_steps: Counter[str] = field(default_factory=Counter)
+    kinds: dict[str, Counter[str]] = field(default_factory=dict)
+    """Per side, the held-back steps with a limit of each kind tight ("none": no limit)."""
+    rows: dict[str, Counter[str]] = field(default_factory=dict)
+    """Per side, the held-back steps with each row tight."""
+    holds: dict[str, Counter[str]] = field(default_factory=dict)
+    """Per side, the held-back steps with a row of each kind and ``what`` tight."""
+
+    def note(self, side: str, error: float, tight: list[Row]) -> None:
+        self.steps[side] += 1
+        if error <= self.held:
+            return
+        self.held_steps[side] += 1
+        kinds = {r.kind for r in tight} or {"none"}
+        self.kinds.setdefault(side, Counter()).update(kinds)
+        self.rows.setdefault(side, Counter()).update({f"{r.kind}: {r.name}" for r in tight})
+        self.holds.setdefault(side, Counter()).update({f"{r.kind}: {r.what}" for r in tight})
+
+
+def _rows(limit: mink.Limit, model: mujoco.MjModel, person: dict[str, str]) -> list[Row]:
+    """The rows of ``limit``, in mink's order.
+
+    ``person`` names IK's copies of the person's geoms (``person_torso_0``...) as the scene
+    does."""
+
+    def dof(i: int) -> str:
+        return str(model.joint(int(model.dof_jntid[i])).name)
+
+    if isinstance(limit, StepCollisionLimit):
+
+        def geom(g: int) -> str:
+            name = model.geom(g).name
+            return person.get(name, name) or str(model.body(int(model.geom_bodyid[g])).name)
+
+        arms = set(arm_collision_geoms(model, "right")) | set(arm_collision_geoms(model, "left"))
+        out = []
+        for a, b in limit.geom_id_pairs:
+            off = [geom(g) for g in (a, b) if g not in arms]
+            if any(model.geom(g).name.startswith("person_") for g in (a, b)):
+                kind = "collision with the person"
+            elif off:
+                kind = "collision with the robot's body"
+            else:
+                kind = "collision between the arms"
+            out.append(Row(kind, f"{geom(a)} / {geom(b)}", off[0] if off else "the other arm"))
+        return out
+    if isinstance(limit, mink.VelocityLimit):
+        kind = "joint speed"
+    elif isinstance(limit, mink.ConfigurationLimit):
+        kind = "joint range"
+    else:
+        return []
+    upper = [Row(kind, f"{dof(i)} (+)", dof(i)) for i in limit.indices]
+    lower = [Row(kind, f"{dof(i)} (-)", dof(i)) for i in limit.indices]
+    return upper + lower
+
+
+def _arm_dofs(model: mujoco.MjModel) -> dict[str, np.ndarray]:
+    """Per side, the dofs of the seven arm joints (not the fingers, which IK never moves)."""
+    return {
+        s: np.array([model.jnt_dofadr[model.joint(f"{s}_{j}").id] for j in ARM_JOINTS])
+        for s in SIDES
+    }
+
+
+@contextlib.contextmanager
+def watching(held: float, scene: DressingScene) -> Iterator[Watched]:
+    """Watch every control tick's IK solve while the block runs (a trial on ``scene``)."""
+    seen = Watched(held=held)
+    solve = mink.solve_ik
+    names: dict[int, list[Row]] = {}
+    m = scene.model
+    geoms = scene.handles.human.geom_ids(m)
+    # The names RobotIK gives its copies of the person's torso and head.
+    person = {
+        f"person_{part}_{k}": m.geom(g).name
+        for part in ("torso", "head")
+        for k, g in enumerate(geoms[part])
+    }
+
+    def watched(
+        configuration: mink.Configuration, tasks: Any, dt: float, *args: Any, **kw: Any
+    ) -> np.ndarray:
+        limits = kw.get("limits") or []
+        if not any(isinstance(limit, StepCollisionLimit) for limit in limits):
+            # Not a control tick of RobotIK (a reach check or a pose solve: no motion).
+            return solve(configuration, tasks, dt, *args, **kw)
+        errors = {
+            str(t.frame_name).split("_")[0]: float(
+                np.linalg.norm(
+                    t.transform_target_to_world.translation()
+                    - configuration.get_transform_frame_to_world(t.frame_name, "site").translation()
+                )
+            )
+            for t in tasks
+            if isinstance(t, mink.FrameTask) and t.transform_target_to_world is not None
+        }
+        velocity = solve(configuration, tasks, dt, *args, **kw)
+        step = velocity * dt
+        model = configuration.model
+        dofs = _arm_dofs(model)
+        tight: dict[str, list[Row]] = {s: [] for s in errors}
+        for limit in limits:
+            c = limit.compute_qp_inequalities(configuration, dt)
+            if c.inactive:
+                continue
+            rows = names.setdefault(id(limit), _rows(limit, model, person))
+            slack = c.h - c.G @ step
+            for r in np.flatnonzero(np.isfinite(c.h) & (slack < SLACK)):
+                for side in tight:
+                    if np.any(c.G[r, dofs[side]] != 0.0):
+                        tight[side].append(rows[r])
+        for side, error in errors.items():
+            seen.note(side, error, tight[side])
+        return velocity
+
+    mink.solve_ik = watched
+    try:
+        yield seen
+    finally:
+        mink.solve_ik = solve
+
+
+def report(user: str, seen: Watched, same: bool, side: str = "right") -> str:
+    steps, held = seen.steps[side], seen.held_steps[side]
+    lines = [
+        f"{user}: {side} arm, {held} of {steps} IK steps held back "
+        f"(IK's endpoint more than {seen.held * 100:.1f} cm from its target before the step); "
+        f"the record {'equals' if same else 'DIFFERS from'} a plain run's"
+    ]
+    if held:
+        kinds = seen.kinds[side]
+        lines.append(
+            "  tight on the arm: "
+            + ", ".join(f"{k} {n} ({n / held:.0%})" for k, n in kinds.most_common())
+        )
+        lines.append(
+            "  held by: "
+            + ", ".join(f"{k} {n} ({n / held:.0%})" for k, n in seen.holds[side].most_common())
+        )
+        lines.append("  rows tight most often:")
+        for row, n in seen.rows[side].most_common(4):
+            lines.append(f"    {row}: {n} ({n / held:.0%})")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--users", nargs="+", default=["user1"])
+    ap.add_argument("--w0-offset", type=float, default=0.1)
+    ap.add_argument("--jacket", default="coarse")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--held", type=float, default=0.01)
+    args = ap.parse_args(argv)
+    try:
+        for user in args.users:
+            if user not in USER_NAMES:
+                raise InvalidName("--users", user, USER_NAMES)
+        if not 0.0 < args.held < 1.0:
+            raise ConfigError("--held", f"must be in (0, 1) m; got {args.held}")
+        config = TrialConfig(jacket=args.jacket, w0_offset=args.w0_offset, seed=args.seed)
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    for user in args.users:
+        profile = builtin_user(user)
+        scene = build_scene(profile.body, SceneOptions(jacket=config.jacket))
+        with watching(args.held, scene) as seen:
+            record = run_trial(profile, config, scene=scene)
+        plain = run_trial(profile, config)
+        same = {k: v for k, v in record.items() if k not in MACHINE} == {
+            k: v for k, v in plain.items() if k not in MACHINE
+        }
+        print(report(user, seen, same), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,106 @@
+"""experiments/ik_limits.py: which IK limits a step leaves tight, without changing the step."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from types import ModuleType
+
+import numpy as np
+import pytest
+from experiment_scripts import EXPERIMENTS, load_experiment
+
+from dressing_sim.dressing.motion import MotionConfig, RobotIK
+from dressing_sim.scene.compose import DressingScene, SceneOptions, build_scene
+from dressing_sim.scene.robot import solve_arm_pose
+from dressing_sim.users import builtin_user
+
+
+@pytest.fixture(scope="module")
+def il() -> ModuleType:
+    return load_experiment("ik_limits")
+
+
+@pytest.fixture(scope="module")
+def scene() -> DressingScene:
+    return build_scene(builtin_user("user1").body, SceneOptions(jacket="coarse"))
+
+
+def _aim(ik: RobotIK, target: np.ndarray, steps: int) -> np.ndarray:
+    q0 = ik.configuration.q.copy()
+    left = ik.endpoint("left")
+    for _ in range(steps):
+        ik.step({"right": target, "left": left})
+    q = ik.configuration.q.copy()
+    ik.configuration.update(q0)
+    return q
+
+
+def test_watching_changes_no_step_and_names_what_holds_the_arm(
+    il: ModuleType, scene: DressingScene
+) -> None:
+    ik = RobotIK(scene, MotionConfig())
+    head = scene.data.geom_xpos[scene.model.geom(scene.handles.human.full("head")).id].copy()
+    plain = _aim(ik, head, 150)
+    with il.watching(0.01, scene) as seen:
+        watched = _aim(ik, head, 150)
+    assert np.array_equal(plain, watched)  # the same QP, solved the same way
+    assert seen.steps["right"] == seen.steps["left"] == 150
+    # The head is out of reach of IK's margin: the steps near it are held back by the person.
+    held = seen.held_steps["right"]
+    assert 0 < held <= 150
+    assert seen.kinds["right"]["collision with the person"] > 0
+    assert any("human/head" in row for row in seen.rows["right"])
+    assert any(
+        hold.startswith("collision with the person: human/head") for hold in seen.holds["right"]
+    )
+    # The fingers rest at their joint range: those rows are not the arm's.
+    assert not any(kind.startswith("joint range") for kind in seen.kinds["right"])
+    # The left arm held still: never further than 1 cm from its target.
+    assert seen.held_steps["left"] == 0
+
+
+def test_a_far_target_is_held_by_joint_speeds_and_a_near_one_by_nothing(
+    il: ModuleType, scene: DressingScene
+) -> None:
+    ik = RobotIK(scene, MotionConfig())
+    start = ik.endpoint("right")
+    with il.watching(0.01, scene) as far:
+        _aim(ik, start + np.array([0.0, -0.25, 0.0]), 3)  # outwards, away from the person
+    assert far.held_steps["right"] == 3
+    assert far.kinds["right"]["joint speed"] == 3
+    assert far.kinds["right"]["collision with the person"] == 0
+    with il.watching(0.01, scene) as near:
+        _aim(ik, start + np.array([0.0, -0.001, 0.0]), 3)
+        # A pose solve (as perception's reach checks make) is not a control tick.
+        solve_arm_pose({"right": start + np.array([0.0, -0.25, 0.0])}, model=ik.model)
+    assert near.steps["right"] == 3
+    assert near.held_steps["right"] == 0
+    assert "right" not in near.kinds
+
+
+def test_the_report_counts_held_back_steps_by_hand(il: ModuleType) -> None:
+    seen = il.Watched(held=0.01)
+    speed = il.Row("joint speed", "right_e1 (+)", "right_e1")
+    seen.note("right", 0.005, [speed])  # kept up: not counted, whatever is tight
+    seen.note("right", 0.02, [speed, speed._replace(name="right_e1 (-)")])
+    seen.note("right", 0.03, [])
+    assert (seen.steps["right"], seen.held_steps["right"]) == (3, 2)
+    text = il.report("someone", seen, same=True)
+    assert "someone: right arm, 2 of 3 IK steps held back (IK's endpoint more than 1.0 cm" in text
+    assert "the record equals a plain run's" in text
+    assert "tight on the arm: joint speed 1 (50%), none 1 (50%)" in text
+    assert "held by: joint speed: right_e1 1 (50%)" in text  # one step, though two rows
+    assert "joint speed: right_e1 (+): 1 (50%)" in text
+    assert "DIFFERS" in il.report("someone", seen, same=False)
+
+
+def test_a_bad_user_exits_2() -> None:
+    done = subprocess.run(
+        [sys.executable, str(EXPERIMENTS / "ik_limits.py"), "--users", "nobody"],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 2
+    assert "--users: unknown value 'nobody'; valid values are: user1, user2" in done.stderr
+    assert "Traceback" not in done.stderr
