@@ -8,7 +8,8 @@ detected point; the update steps towards the true path when cos(step, way back) 
 towards the path can still overshoot it, so each update is also judged by whether the updated
 point ends closer to the path than the detected point was. Records with
 ``resistance_changes`` are also counted apart by whether the detection was on a rising or a
-falling force, and a run of several update rules (``--compare-optimisers``) rule by rule. The
+falling force, and a run of several update rules (``--compare-optimisers``) rule by rule;
+``--arms`` adds a line per arm (user, trial, side). The
 docs/physics.md quotes these counts and the median cosine (From a perception error).
 """
 
@@ -40,6 +41,8 @@ class Update(NamedTuple):
     """Distance from the updated point to the true path, m."""
     step: float
     """Length of the step, m."""
+    arm: str = ""
+    """Which arm: the user, the trial and the side."""
 
 
 def updates(run: Path) -> list[Update]:
@@ -47,6 +50,9 @@ def updates(run: Path) -> list[Update]:
     out = []
     for record in read_run(run):
         for arm in record["arms"]:
+            label = (
+                f"{record.get('user', '?')} trial {record.get('trial', '?')} {arm.get('side', '?')}"
+            )
             truth = Polyline(np.asarray(arm["truth"], dtype=float))
             changes = arm.get("resistance_changes") or [None] * len(arm["detections"])
             for det, change in zip(arm["detections"], changes, strict=True):
@@ -63,6 +69,7 @@ def updates(run: Path) -> list[Update]:
                             before=float(np.linalg.norm(back)),
                             after=after,
                             step=float(np.linalg.norm(step)),
+                            arm=label,
                         )
                     )
     return out
@@ -97,7 +104,9 @@ def _print(what: str, got: list[Update], indent: str = "") -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", type=Path, nargs="+", help="dress or experiment output folders")
-    for run in parser.parse_args().runs:
+    parser.add_argument("--arms", action="store_true", help="also a line per arm")
+    args = parser.parse_args()
+    for run in args.runs:
         try:
             got = updates(run)
         except DressingSimError as err:
@@ -110,6 +119,9 @@ def main() -> None:
         if len(rules) > 1:
             for rule in rules:
                 _print(rule, [u for u in got if u.optimiser == rule], indent="  ")
+        if args.arms:
+            for arm in dict.fromkeys(u.arm for u in got):
+                print("  " + summary(arm, [u for u in got if u.arm == arm]))
 
 
 if __name__ == "__main__":

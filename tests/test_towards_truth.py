@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 from types import ModuleType
 
 import pytest
-from experiment_scripts import load_experiment
+from experiment_scripts import EXPERIMENTS, load_experiment
 
 
 @pytest.fixture(scope="module")
@@ -66,3 +68,32 @@ def test_a_step_towards_the_path_can_overshoot_it(tt: ModuleType, tmp_path: Path
     assert "2 updates, 2 towards the true path (100%)" in line
     assert "1 end closer to it (50%)" in line
     assert "median step 6.5 cm from 2.0 cm off" in line
+
+
+def test_arms_adds_a_line_per_arm(tmp_path: Path) -> None:
+    truth = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]
+    towards = {"point": [0.5, 0.0, 0.1], "updated_point": [0.5, 0.0, 0.05]}
+    away = {"point": [0.5, 0.0, 0.1], "updated_point": [0.5, 0.0, 0.15]}
+    records = [
+        {
+            "user": "a",
+            "trial": 0,
+            "arms": [{"side": "right", "truth": truth, "detections": [towards]}],
+        },
+        {
+            "user": "b",
+            "trial": 3,
+            "arms": [{"side": "right", "truth": truth, "detections": [away, towards]}],
+        },
+    ]
+    (tmp_path / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    script = EXPERIMENTS / "towards_truth.py"
+    done = subprocess.run(
+        [sys.executable, str(script), "--arms", str(tmp_path)], capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert lines[0].startswith(f"{tmp_path}: 3 updates, 2 towards the true path (67%)")
+    assert lines[1].startswith("  a trial 0 right: 1 updates, 1 towards the true path (100%)")
+    assert lines[2].startswith("  b trial 3 right: 2 updates, 1 towards the true path (50%)")
+    assert len(lines) == 3
