@@ -114,3 +114,11 @@ def test_every_relative_link_reaches_its_file_and_heading(path: Path) -> None:
         elif anchor and file.suffix == ".md" and anchor not in _anchors(file.read_text()):
             broken.append(f"{link}: no heading with that anchor")
     assert not broken, f"{path.relative_to(ROOT)}: {broken}"
+
+
+def test_the_readme_command_table_lists_every_experiment_script() -> None:
+    rows = [line for line in (ROOT / "README.md").read_text().split("\n") if line.startswith("| `")]
+    listed = {m for row in rows for m in re.findall(r"experiments/(\w+)\.py", row.split("|")[1])}
+    scripts = {p.stem for p in (ROOT / "experiments").glob("*.py")}
+    assert scripts, "no experiment scripts found"
+    assert scripts - listed == set(), "experiment scripts missing from the README's command table"
