@@ -1,7 +1,8 @@
 """Which of IK's limits hold a gripper back from its target, per user (a diagnostic).
 
     .venv/bin/python experiments/ik_limits.py [--users user1 user4] [--w0-offset 0.1]
-        [--jacket coarse] [--seed 0] [--held 0.01]
+        [--jacket coarse] [--seed 0] [--held 0.01] [--resistance-point target|gripper]
+        [--detect both|rising] [--direction change|signed]
 
 ``tracking`` in a trial's record splits how far the gripper trails its target into IK's part
 and the servos' (``experiments/gripper_lag.py``). In Table II IK's part is nil; from a W0 10 cm
@@ -17,7 +18,12 @@ A step is *held back* when IK's endpoint was further than ``--held`` from its ta
 it (the target advances 1 mm per tick, so an IK that keeps up is about that far). For the
 right arm's held-back steps this prints how many had each kind of limit tight on that arm's
 joints, the rows tight most often, and how many had none (then the position task gave way
-to the others: the fixed gripper orientation, the posture). docs/physics.md quotes the
+to the others: the fixed gripper orientation, the posture).
+
+Then, for each resistance the physics probe returned, whether IK was held back at that tick,
+how far the gripper was from its target, and whether the update stepped towards the true
+path (as ``experiments/towards_truth.py`` judges it) seen from the returned point and from
+the target; the two differ with ``--resistance-point gripper``. docs/physics.md quotes the
 figures ("Which limit holds IK back").
 """
 
@@ -25,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import statistics
 import sys
 from collections import Counter
 from collections.abc import Iterator
@@ -36,10 +43,14 @@ import mujoco
 import numpy as np
 
 from dressing_sim.dressing.motion import StepCollisionLimit, arm_collision_geoms
+from dressing_sim.dressing.probe import RESISTANCE_POINTS, PhysicsProbe
 from dressing_sim.dressing.trial import TrialConfig, run_trial
-from dressing_sim.errors import ConfigError, InvalidName
+from dressing_sim.errors import ConfigError, DressingSimError, InvalidName
+from dressing_sim.optim.probe import Resistance
 from dressing_sim.scene.compose import DressingScene, SceneOptions, build_scene
 from dressing_sim.scene.robot import ARM_JOINTS, SIDES
+from dressing_sim.sensing.force import DETECT_MODES, DIRECTIONS, ForceConfig
+from dressing_sim.synthetic.geometry import Polyline
 from dressing_sim.users import USER_NAMES, builtin_user
 
 #: The record's fields that depend on the machine (``run_trial``'s docstring).
@@ -63,6 +74,16 @@ class Row(NamedTuple):
     """What holds the arm: the joint, or the geom it is kept off (the other arm's)."""
 
 
+class Felt(NamedTuple):
+    """Where the arm was at a resistance the probe returned."""
+
+    side: str
+    target: np.ndarray
+    gripper: np.ndarray
+    ik_error: float
+    """IK's endpoint's distance from the target before the tick's step (m)."""
+
+
 @dataclass
 class Watched:
     """Per side: the steps taken, the held-back ones and the tight limits on those."""
@@ -76,9 +97,14 @@ class Watched:
     """Per side, the held-back steps with each row tight."""
     holds: dict[str, Counter[str]] = field(default_factory=dict)
     """Per side, the held-back steps with a row of each kind and ``what`` tight."""
+    last: dict[str, float] = field(default_factory=dict)
+    """Per side, IK's endpoint's distance from its target before the last step (m)."""
+    resistances: list[Felt] = field(default_factory=list)
+    """Every resistance the physics probe returned, in order."""
 
     def note(self, side: str, error: float, tight: list[Row]) -> None:
         self.steps[side] += 1
+        self.last[side] = error
         if error <= self.held:
             return
         self.held_steps[side] += 1
@@ -185,11 +211,75 @@ def watching(held: float, scene: DressingScene) -> Iterator[Watched]:
             seen.note(side, error, tight[side])
         return velocity
 
+    towards = PhysicsProbe.move_towards
+
+    def felt(probe: PhysicsProbe, goal: np.ndarray, threshold: float) -> Resistance | None:
+        out = towards(probe, goal, threshold)
+        if out is not None:
+            side = probe.rig.active
+            seen.resistances.append(
+                Felt(side, probe.rig.targets[side].copy(), probe.rig.gripper(side), seen.last[side])
+            )
+        return out
+
     mink.solve_ik = watched
+    PhysicsProbe.move_towards = felt  # type: ignore[method-assign,assignment]
     try:
         yield seen
     finally:
         mink.solve_ik = solve
+        PhysicsProbe.move_towards = towards  # type: ignore[method-assign]
+
+
+def _towards(step: np.ndarray, truth: Polyline, point: np.ndarray) -> bool:
+    """Whether ``step`` has a component towards ``truth`` from ``point`` (towards_truth.py)."""
+    back = truth.closest(point[None])[0][0] - point
+    return bool(step @ back > 0.0)
+
+
+def resistance_report(record: dict[str, Any], seen: Watched, side: str = "right") -> str:
+    """At each resistance of ``side``: the lag, IK held back or not, and whether the update
+    stepped towards the true path judged from the returned point and from the target."""
+    arm = next(a for a in record["arms"] if a["side"] == side)
+    felt = [f for f in seen.resistances if f.side == side]
+    if len(felt) != len(arm["detections"]):
+        raise DressingSimError(
+            f"{len(felt)} resistances seen but {len(arm['detections'])} detections recorded"
+        )
+    if not felt:
+        return "  no resistance"
+    truth = Polyline(np.asarray(arm["truth"], dtype=float))
+    rows = []
+    for f, det in zip(felt, arm["detections"], strict=True):
+        point = np.asarray(det["point"], dtype=float)
+        step = np.asarray(det["updated_point"], dtype=float) - point
+        rows.append(
+            (
+                f.ik_error > seen.held,
+                float(np.linalg.norm(f.target - f.gripper)),
+                _towards(step, truth, point),
+                _towards(step, truth, f.target),
+            )
+        )
+
+    def line(what: str, part: list[tuple[bool, float, bool, bool]]) -> str:
+        if not part:
+            return f"    {what}: none"
+        lag = statistics.median(r[1] for r in part) * 100
+        point, target = sum(r[2] for r in part), sum(r[3] for r in part)
+        return (
+            f"    {what}: {len(part)}, the gripper {lag:.2f} cm from its target (median); "
+            f"the update towards the true path from the returned point {point}, "
+            f"from the target {target}"
+        )
+
+    return "\n".join(
+        [
+            f"  at {len(rows)} resistances:",
+            line("IK held back", [r for r in rows if r[0]]),
+            line("IK kept up", [r for r in rows if not r[0]]),
+        ]
+    )
 
 
 def report(user: str, seen: Watched, same: bool, side: str = "right") -> str:
@@ -222,6 +312,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jacket", default="coarse")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--held", type=float, default=0.01)
+    ap.add_argument("--resistance-point", default="target", help=", ".join(RESISTANCE_POINTS))
+    ap.add_argument("--detect", default="both", help=", ".join(DETECT_MODES))
+    ap.add_argument("--direction", default="change", help=", ".join(DIRECTIONS))
     args = ap.parse_args(argv)
     try:
         for user in args.users:
@@ -229,7 +322,13 @@ def main(argv: list[str] | None = None) -> int:
                 raise InvalidName("--users", user, USER_NAMES)
         if not 0.0 < args.held < 1.0:
             raise ConfigError("--held", f"must be in (0, 1) m; got {args.held}")
-        config = TrialConfig(jacket=args.jacket, w0_offset=args.w0_offset, seed=args.seed)
+        config = TrialConfig(
+            jacket=args.jacket,
+            w0_offset=args.w0_offset,
+            seed=args.seed,
+            resistance_point=args.resistance_point,
+            force=ForceConfig(detect=args.detect, direction=args.direction),
+        )
     except ConfigError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
@@ -243,6 +342,7 @@ def main(argv: list[str] | None = None) -> int:
             k: v for k, v in plain.items() if k not in MACHINE
         }
         print(report(user, seen, same), flush=True)
+        print(resistance_report(record, seen), flush=True)
     return 0
 
 

@@ -11,6 +11,7 @@ import pytest
 from experiment_scripts import EXPERIMENTS, load_experiment
 
 from dressing_sim.dressing.motion import MotionConfig, RobotIK
+from dressing_sim.errors import DressingSimError
 from dressing_sim.scene.compose import DressingScene, SceneOptions, build_scene
 from dressing_sim.scene.robot import solve_arm_pose
 from dressing_sim.users import builtin_user
@@ -93,6 +94,40 @@ def test_the_report_counts_held_back_steps_by_hand(il: ModuleType) -> None:
     assert "held by: joint speed: right_e1 1 (50%)" in text  # one step, though two rows
     assert "joint speed: right_e1 (+): 1 (50%)" in text
     assert "DIFFERS" in il.report("someone", seen, same=False)
+
+
+def test_each_resistance_is_judged_from_the_point_and_from_the_target(il: ModuleType) -> None:
+    # The truth runs along x. The first resistance's gripper is 10 cm above it, held back
+    # 20 cm above its target (10 cm below the truth); the second's is 1 cm behind its target.
+    truth = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]
+    record = {
+        "arms": [
+            {
+                "side": "right",
+                "truth": truth,
+                "detections": [
+                    {"point": [0.5, 0.0, 0.1], "updated_point": [0.5, 0.0, 0.15]},
+                    {"point": [0.3, 0.0, 0.1], "updated_point": [0.3, 0.0, 0.05]},
+                ],
+            }
+        ]
+    }
+    seen = il.Watched(held=0.01)
+    seen.resistances += [
+        il.Felt("right", np.array([0.5, 0.0, -0.1]), np.array([0.5, 0.0, 0.1]), 0.02),
+        il.Felt("right", np.array([0.31, 0.0, 0.1]), np.array([0.3, 0.0, 0.1]), 0.001),
+    ]
+    text = il.resistance_report(record, seen)
+    assert "at 2 resistances:" in text
+    assert (
+        "IK held back: 1, the gripper 20.00 cm from its target (median); the update towards "
+        "the true path from the returned point 0, from the target 1"
+    ) in text
+    assert "IK kept up: 1, the gripper 1.00 cm from its target (median)" in text
+    assert "from the returned point 1, from the target 1" in text
+    seen.resistances.pop()
+    with pytest.raises(DressingSimError, match="1 resistances seen but 2 detections recorded"):
+        il.resistance_report(record, seen)
 
 
 def test_a_bad_user_exits_2() -> None:
