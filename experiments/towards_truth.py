@@ -120,8 +120,10 @@ def main() -> None:
             for rule in rules:
                 _print(rule, [u for u in got if u.optimiser == rule], indent="  ")
         if args.arms:
-            for arm in dict.fromkeys(u.arm for u in got):
-                print("  " + summary(arm, [u for u in got if u.arm == arm]))
+            # The same user, trial and side recur once per rule in a comparison run.
+            for rule, arm in dict.fromkeys((u.optimiser, u.arm) for u in got):
+                part = [u for u in got if (u.optimiser, u.arm) == (rule, arm)]
+                print("  " + summary(f"{arm} ({rule})" if len(rules) > 1 else arm, part))
 
 
 if __name__ == "__main__":

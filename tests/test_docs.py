@@ -1,4 +1,5 @@
-"""The markdown docs: tables well formed, links that resolve, Table II lists every built-in user."""
+"""The markdown docs: tables well formed, links that resolve, Table II lists every built-in user,
+the command table every experiment script."""
 
 from __future__ import annotations
 

@@ -97,3 +97,17 @@ def test_arms_adds_a_line_per_arm(tmp_path: Path) -> None:
     assert lines[1].startswith("  a trial 0 right: 1 updates, 1 towards the true path (100%)")
     assert lines[2].startswith("  b trial 3 right: 2 updates, 1 towards the true path (50%)")
     assert len(lines) == 3
+    # In a comparison run each rule's arm is its own line.
+    for record in records:
+        record["optimiser"] = "sgd"
+    records.append({**records[1], "optimiser": "adam"})
+    (tmp_path / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    done = subprocess.run(
+        [sys.executable, str(script), "--arms", str(tmp_path)], capture_output=True, text=True
+    )
+    arms = [line for line in done.stdout.splitlines() if " trial " in line]
+    assert [line.split(":")[0] for line in arms] == [
+        "  a trial 0 right (sgd)",
+        "  b trial 3 right (sgd)",
+        "  b trial 3 right (adam)",
+    ]
