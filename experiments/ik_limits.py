@@ -166,6 +166,7 @@ def watching(held: float, scene: DressingScene) -> Iterator[Watched]:
     seen = Watched(held=held)
     solve = mink.solve_ik
     names: dict[int, list[Row]] = {}
+    dofs: dict[str, np.ndarray] = {}  # IK's model, filled at its first tick
     m = scene.model
     geoms = scene.handles.human.geom_ids(m)
     # The names RobotIK gives its copies of the person's torso and head.
@@ -195,7 +196,8 @@ def watching(held: float, scene: DressingScene) -> Iterator[Watched]:
         velocity = solve(configuration, tasks, dt, *args, **kw)
         step = velocity * dt
         model = configuration.model
-        dofs = _arm_dofs(model)
+        if not dofs:
+            dofs.update(_arm_dofs(model))
         tight: dict[str, list[Row]] = {s: [] for s in errors}
         for limit in limits:
             c = limit.compute_qp_inequalities(configuration, dt)
