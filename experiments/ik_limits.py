@@ -18,13 +18,16 @@ A step is *held back* when IK's endpoint was further than ``--held`` from its ta
 it (the target advances 1 mm per tick, so an IK that keeps up is about that far). For the
 right arm's held-back steps this prints how many had each kind of limit tight on that arm's
 joints, the rows tight most often, and how many had none (then the position task gave way
-to the others: the fixed gripper orientation, the posture).
+to the others: the fixed gripper orientation, the posture). Over all its steps, it counts
+how often each joint was at a speed bound and how often at the bound opposite the one it
+was at in the step before (a chattering joint flips at nearly every step).
 
 Then, for each resistance the physics probe returned, whether IK was held back at that tick,
 how far the gripper was from its target, and whether the update stepped towards the true
 path (as ``experiments/towards_truth.py`` judges it) seen from the returned point and from
-the target; the two differ with ``--resistance-point gripper``. docs/physics.md quotes the
-figures ("Which limit holds IK back").
+the target; the two differ with ``--resistance-point gripper``. A resistance at the fixed
+final waypoint moves no waypoint, so it is counted apart. docs/physics.md quotes the figures
+("Which limit holds IK back").
 """
 
 from __future__ import annotations
@@ -46,6 +49,7 @@ from dressing_sim.dressing.motion import StepCollisionLimit, arm_collision_geoms
 from dressing_sim.dressing.probe import RESISTANCE_POINTS, PhysicsProbe
 from dressing_sim.dressing.trial import TrialConfig, run_trial
 from dressing_sim.errors import ConfigError, DressingSimError, InvalidName
+from dressing_sim.optim.algorithm import moves_waypoint
 from dressing_sim.optim.probe import Resistance
 from dressing_sim.scene.compose import DressingScene, SceneOptions, build_scene
 from dressing_sim.scene.robot import ARM_JOINTS, SIDES
@@ -101,10 +105,22 @@ class Watched:
     """Per side, IK's endpoint's distance from its target before the last step (m)."""
     resistances: list[Felt] = field(default_factory=list)
     """Every resistance the physics probe returned, in order."""
+    at_speed_bound: dict[str, Counter[str]] = field(default_factory=dict)
+    """Per side, the steps (held back or not) with each joint at a speed bound."""
+    flips: dict[str, Counter[str]] = field(default_factory=dict)
+    """Per side, the steps with a joint at one speed bound after one at the other bound the
+    step before: IK chattering between the two."""
+    _speed: dict[str, set[tuple[str, str]]] = field(default_factory=dict)
 
     def note(self, side: str, error: float, tight: list[Row]) -> None:
         self.steps[side] += 1
         self.last[side] = error
+        speed = {(r.what, r.name[-2]) for r in tight if r.kind == "joint speed"}
+        before = self._speed.get(side, set())
+        flipped = {j for j, sign in speed if (j, "-" if sign == "+" else "+") in before}
+        self.at_speed_bound.setdefault(side, Counter()).update({j for j, _ in speed})
+        self.flips.setdefault(side, Counter()).update(flipped)
+        self._speed[side] = speed
         if error <= self.held:
             return
         self.held_steps[side] += 1
@@ -252,9 +268,14 @@ def resistance_report(record: dict[str, Any], seen: Watched, side: str = "right"
         return "  no resistance"
     truth = Polyline(np.asarray(arm["truth"], dtype=float))
     rows = []
+    at_end = []  # IK held back or not, at each resistance at the fixed final waypoint
     for f, det in zip(felt, arm["detections"], strict=True):
         point = np.asarray(det["point"], dtype=float)
-        step = np.asarray(det["updated_point"], dtype=float) - point
+        moved = np.asarray(det["updated_point"], dtype=float)
+        if not moves_waypoint(det["segment"], moved, arm["paths"][det["iteration"] - 1]):
+            at_end.append(f.ik_error > seen.held)
+            continue
+        step = moved - point
         rows.append(
             (
                 f.ik_error > seen.held,
@@ -277,9 +298,11 @@ def resistance_report(record: dict[str, Any], seen: Watched, side: str = "right"
 
     return "\n".join(
         [
-            f"  at {len(rows)} resistances:",
+            f"  at {len(rows)} resistances that moved a waypoint:",
             line("IK held back", [r for r in rows if r[0]]),
             line("IK kept up", [r for r in rows if not r[0]]),
+            f"  and {len(at_end)} at the fixed final waypoint (no update), "
+            f"IK held back at {sum(at_end)}",
         ]
     )
 
@@ -304,6 +327,13 @@ def report(user: str, seen: Watched, same: bool, side: str = "right") -> str:
         lines.append("  rows tight most often:")
         for row, n in seen.rows[side].most_common(4):
             lines.append(f"    {row}: {n} ({n / held:.0%})")
+    bound = seen.at_speed_bound.get(side, Counter())
+    if bound:
+        flips = seen.flips.get(side, Counter())
+        lines.append(
+            "  at a joint speed bound, in all steps (the other bound the step before): "
+            + ", ".join(f"{j} {n} ({flips[j]})" for j, n in bound.most_common(3))
+        )
     return "\n".join(lines)
 
 

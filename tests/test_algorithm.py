@@ -10,7 +10,12 @@ import pytest
 from probes import FieldProbe, disc_obstacle, no_force
 
 from dressing_sim.errors import ConfigError, ProbeAborted
-from dressing_sim.optim.algorithm import OptimisationResult, OptimiserConfig, optimise_path
+from dressing_sim.optim.algorithm import (
+    OptimisationResult,
+    OptimiserConfig,
+    moves_waypoint,
+    optimise_path,
+)
 from dressing_sim.optim.probe import ForceProbe, Resistance
 from dressing_sim.optim.rules import RULES, Momentum, make_rule
 from dressing_sim.synthetic.dataset import generate_pairs
@@ -97,6 +102,37 @@ def test_resistance_at_the_fixed_final_goal_does_not_move_it() -> None:
     for path in result.paths:
         np.testing.assert_array_equal(path, STRAIGHT)
     assert result.energies == [1.0, 1.0, 1.0]
+
+
+class TrailingProbe(FieldProbe):
+    """Returns where it lags behind (0.01 short of the goal), like the physics probe with
+    ``resistance_point="gripper"``, and resists at every goal past x = 1.5."""
+
+    def move_towards(self, goal: np.ndarray, threshold: float) -> Resistance | None:
+        goal = np.asarray(goal, dtype=float)
+        self.position = goal.copy()
+        if goal[0] < 1.5:
+            return None
+        return Resistance(goal - [0.01, 0.0], np.array([0.0, -1.0]), 1.0, at_goal=True)
+
+
+def test_a_resistance_at_the_fixed_final_goal_moves_no_waypoint() -> None:
+    config = OptimiserConfig(tau_g=0.5, tau_energy=0.0, t_max=2)
+    result = optimise_path(STRAIGHT, TrailingProbe(no_force), make_rule("sgd"), config)
+    assert [d.segment for d in result.detections] == [1, 1]
+    for d in result.detections:
+        previous = result.paths[d.iteration - 1]
+        # Recorded at the goal, which stays: "updated minus point" is the lag, not a step.
+        np.testing.assert_array_equal(d.updated_point, STRAIGHT[-1])
+        np.testing.assert_allclose(d.updated_point - d.point, [0.01, 0.0])
+        assert not moves_waypoint(d.segment, d.updated_point, previous)
+    for path in result.paths:
+        np.testing.assert_array_equal(path, STRAIGHT)
+    # Every detection of a run whose final goal never resists moved a waypoint.
+    moved = optimise_path(STRAIGHT, FieldProbe(disc_obstacle((1.0, 0.05), 0.2)), make_rule("sgd"))
+    assert moved.detections
+    for d in moved.detections:
+        assert moves_waypoint(d.segment, d.updated_point, moved.paths[d.iteration - 1])
 
 
 def test_moments_start_from_the_previous_iteration_and_average_at_its_end() -> None:

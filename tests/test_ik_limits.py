@@ -94,20 +94,54 @@ def test_the_report_counts_held_back_steps_by_hand(il: ModuleType) -> None:
     assert "held by: joint speed: right_e1 1 (50%)" in text  # one step, though two rows
     assert "joint speed: right_e1 (+): 1 (50%)" in text
     assert "DIFFERS" in il.report("someone", seen, same=False)
+    assert "at a joint speed bound, in all steps (the other bound the step before): " in text
+    assert "right_e1 2 (1)" in text
+
+
+def test_a_joint_flipping_between_its_speed_bounds_is_counted(il: ModuleType) -> None:
+    seen = il.Watched(held=0.01)
+    up = il.Row("joint speed", "right_e1 (+)", "right_e1")
+    down = up._replace(name="right_e1 (-)")
+    wrist = il.Row("joint speed", "right_w1 (+)", "right_w1")
+    # +, -, - (no flip), none, + (not after -: a step between), -, and the wrist along.
+    for tight in ([up], [down, wrist], [down], [], [up, wrist], [down, wrist]):
+        seen.note("right", 0.02, tight)
+    assert seen.at_speed_bound["right"] == {"right_e1": 5, "right_w1": 3}
+    assert seen.flips["right"] == {"right_e1": 2}
+    assert "right_e1 5 (2), right_w1 3 (0)" in il.report("someone", seen, same=True)
 
 
 def test_each_resistance_is_judged_from_the_point_and_from_the_target(il: ModuleType) -> None:
     # The truth runs along x. The first resistance's gripper is 10 cm above it, held back
     # 20 cm above its target (10 cm below the truth); the second's is 1 cm behind its target.
+    # The third is held back 3 cm short of the path's fixed end, which it does not move.
     truth = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]
+    path = [[0.0, 0.0, 0.1], [0.6, 0.0, 0.1], [1.0, 0.0, 0.1]]
     record = {
         "arms": [
             {
                 "side": "right",
                 "truth": truth,
+                "paths": [path],
                 "detections": [
-                    {"point": [0.5, 0.0, 0.1], "updated_point": [0.5, 0.0, 0.15]},
-                    {"point": [0.3, 0.0, 0.1], "updated_point": [0.3, 0.0, 0.05]},
+                    {
+                        "iteration": 1,
+                        "segment": 0,
+                        "point": [0.5, 0.0, 0.1],
+                        "updated_point": [0.5, 0.0, 0.15],
+                    },
+                    {
+                        "iteration": 1,
+                        "segment": 0,
+                        "point": [0.3, 0.0, 0.1],
+                        "updated_point": [0.3, 0.0, 0.05],
+                    },
+                    {
+                        "iteration": 1,
+                        "segment": 1,
+                        "point": [0.97, 0.0, 0.1],
+                        "updated_point": path[-1],
+                    },
                 ],
             }
         ]
@@ -116,9 +150,11 @@ def test_each_resistance_is_judged_from_the_point_and_from_the_target(il: Module
     seen.resistances += [
         il.Felt("right", np.array([0.5, 0.0, -0.1]), np.array([0.5, 0.0, 0.1]), 0.02),
         il.Felt("right", np.array([0.31, 0.0, 0.1]), np.array([0.3, 0.0, 0.1]), 0.001),
+        il.Felt("right", np.array([1.0, 0.0, 0.1]), np.array([0.97, 0.0, 0.1]), 0.03),
     ]
     text = il.resistance_report(record, seen)
-    assert "at 2 resistances:" in text
+    assert "at 2 resistances that moved a waypoint:" in text
+    assert "and 1 at the fixed final waypoint (no update), IK held back at 1" in text
     assert (
         "IK held back: 1, the gripper 20.00 cm from its target (median); the update towards "
         "the true path from the returned point 0, from the target 1"
@@ -126,7 +162,7 @@ def test_each_resistance_is_judged_from_the_point_and_from_the_target(il: Module
     assert "IK kept up: 1, the gripper 1.00 cm from its target (median)" in text
     assert "from the returned point 1, from the target 1" in text
     seen.resistances.pop()
-    with pytest.raises(DressingSimError, match="1 resistances seen but 2 detections recorded"):
+    with pytest.raises(DressingSimError, match="2 resistances seen but 3 detections recorded"):
         il.resistance_report(record, seen)
 
 

@@ -85,7 +85,9 @@ class Detection:
     magnitude: float
     """The magnitude added to the energy."""
     updated_point: np.ndarray
-    """The point after the update (equal to ``point`` at a fixed endpoint)."""
+    """The point after the update. A resistance felt at the fixed final goal moves nothing:
+    this is then that goal itself, which differs from ``point`` when the probe returns
+    where it is rather than where it was sent (see :func:`moves_waypoint`)."""
 
 
 @dataclass(frozen=True)
@@ -187,6 +189,16 @@ class _WaypointLimit(Exception):
 
 IterationCallback = Callable[[int, np.ndarray, float, list[Detection]], None]
 """Called after each iteration with (t, W^t, energy, that iteration's detections)."""
+
+
+def moves_waypoint(segment: int, updated_point: np.ndarray, previous_path: np.ndarray) -> bool:
+    """Whether a detection moved the path: False for a resistance felt at the fixed final
+    goal of ``previous_path`` (W^{t-1}), which is recorded (energy, detection) but keeps the
+    goal where it was. Its ``updated_point - point`` is then no step of the rule: under a
+    probe whose point is where the gripper actually is, it is the gripper's lag behind the
+    goal."""
+    last = len(previous_path) - 2
+    return not (segment == last and np.array_equal(updated_point, previous_path[-1]))
 
 
 def validate_path(path: object, dim: int, field: str = "initial_path") -> np.ndarray:
