@@ -20,7 +20,9 @@ right arm's held-back steps this prints how many had each kind of limit tight on
 joints, the rows tight most often, and how many had none (then the position task gave way
 to the others: the fixed gripper orientation, the posture). Over all its steps, it counts
 how often each joint was at a speed bound and how often at the bound opposite the one it
-was at in the step before (a chattering joint flips at nearly every step).
+was at in the step before (a chattering joint flips at nearly every step); for the joint
+that flips most, how far the simulated joint moves in the control periods where IK's step
+of it reverses, and whether it reverses too.
 
 Then, for each resistance the physics probe returned, whether IK was held back at that tick,
 how far the gripper was from its target, and whether the update stepped towards the true
@@ -64,6 +66,9 @@ MACHINE = ("wall_time", "timing")
 #: against the head and outwards, 2,600 of 26,000 rows were that close, 20 were 1e-6 to 1e-4
 #: off and the rest further.
 SLACK = 1e-5
+#: The least step each way (rad) for IK's step of a joint to count as reversing (``passed_on``):
+#: the joint's speed bound allows 20 mrad per control period.
+REVERSAL = 1e-3
 
 
 class Row(NamedTuple):
@@ -111,6 +116,12 @@ class Watched:
     """Per side, the steps with a joint at one speed bound after one at the other bound the
     step before: IK chattering between the two."""
     _speed: dict[str, set[tuple[str, str]]] = field(default_factory=dict)
+    followed: dict[str, list[tuple[float, np.ndarray, np.ndarray]]] = field(default_factory=dict)
+    """Per side, for each step one control period after the one before: when the period
+    began (s, simulated), IK's step of the seven arm joints in it and the simulated joints'
+    own motion over it (rad)."""
+    period: float = 0.0
+    """The control period (s)."""
 
     def note(self, side: str, error: float, tight: list[Row]) -> None:
         self.steps[side] += 1
@@ -185,6 +196,12 @@ def watching(held: float, scene: DressingScene) -> Iterator[Watched]:
     dofs: dict[str, np.ndarray] = {}  # IK's model, filled at its first tick
     m = scene.model
     geoms = scene.handles.human.geom_ids(m)
+    # The simulated arm joints, and the last control tick's IK step, their angles and time.
+    sim_q = {
+        s: np.array([m.jnt_qposadr[m.joint(j).id] for j in scene.handles.arm_joints[s]])
+        for s in SIDES
+    }
+    last: dict[str, tuple[np.ndarray, np.ndarray, float]] = {}
     # The names RobotIK gives its copies of the person's torso and head.
     person = {
         f"person_{part}_{k}": m.geom(g).name
@@ -227,6 +244,12 @@ def watching(held: float, scene: DressingScene) -> Iterator[Watched]:
                         tight[side].append(rows[r])
         for side, error in errors.items():
             seen.note(side, error, tight[side])
+            now = (step[dofs[side]].copy(), scene.data.qpos[sim_q[side]].copy(), scene.data.time)
+            seen.period = dt
+            if side in last and abs(now[2] - last[side][2] - dt) < 1e-9:
+                moved = now[1] - last[side][1]
+                seen.followed.setdefault(side, []).append((last[side][2], last[side][0], moved))
+            last[side] = now
         return velocity
 
     towards = PhysicsProbe.move_towards
@@ -334,7 +357,33 @@ def report(user: str, seen: Watched, same: bool, side: str = "right") -> str:
             "  at a joint speed bound, in all steps (the other bound the step before): "
             + ", ".join(f"{j} {n} ({flips[j]})" for j, n in bound.most_common(3))
         )
+        if flips:
+            lines.append(passed_on(seen, side, flips.most_common(1)[0][0]))
     return "\n".join(lines)
+
+
+def passed_on(seen: Watched, side: str, joint: str) -> str:
+    """How much of IK's back-and-forth on ``joint`` the simulated joint follows: over the
+    control periods in which IK's step of it reversed from the period before, by more than
+    ``REVERSAL`` each way (a joint IK has stopped reverses by rounding)."""
+    k = [f"{side}_{j}" for j in ARM_JOINTS].index(joint)
+    pairs = seen.followed.get(side, [])
+    when = np.array([t for t, _, _ in pairs])
+    ik = np.array([c[k] for _, c, _ in pairs])
+    sim = np.array([q[k] for _, _, q in pairs])
+    # Two periods back to back, in which IK's step of the joint reversed.
+    after = np.abs(np.diff(when) - seen.period) < 1e-9
+    big = np.abs(ik) > REVERSAL
+    flip = np.flatnonzero(after & big[1:] & big[:-1] & (ik[1:] * ik[:-1] < 0.0)) + 1
+    if not flip.size:
+        return f"  {joint}: IK's step never reverses from one period to the next"
+    follows = np.mean(sim[flip] * sim[flip - 1] < 0.0)
+    return (
+        f"  {joint}, in the {flip.size} of {len(pairs)} periods where IK's step reversed: "
+        f"IK's step {np.median(np.abs(ik[flip])) * 1e3:.1f} mrad (median), the simulated "
+        f"joint's motion {np.median(np.abs(sim[flip])) * 1e3:.1f} mrad, reversing with it "
+        f"in {follows:.0%}"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

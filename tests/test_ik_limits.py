@@ -6,6 +6,7 @@ import subprocess
 import sys
 from types import ModuleType
 
+import mujoco
 import numpy as np
 import pytest
 from experiment_scripts import EXPERIMENTS, load_experiment
@@ -96,6 +97,62 @@ def test_the_report_counts_held_back_steps_by_hand(il: ModuleType) -> None:
     assert "DIFFERS" in il.report("someone", seen, same=False)
     assert "at a joint speed bound, in all steps (the other bound the step before): " in text
     assert "right_e1 2 (1)" in text
+
+
+def test_the_simulated_joints_are_paired_with_the_ik_step_that_drove_them(
+    il: ModuleType,
+) -> None:
+    # Its own scene: this one is stepped.
+    scene = build_scene(builtin_user("user1").body, SceneOptions(jacket="coarse"))
+    ik = RobotIK(scene, MotionConfig())
+    m, d = scene.model, scene.data
+    substeps = round(0.01 / m.opt.timestep)
+    outwards = np.array([0.0, -0.1, 0.0])
+    target = {"right": ik.endpoint("right") + outwards, "left": ik.endpoint("left")}
+    with il.watching(0.01, scene) as seen:
+        for _ in range(20):
+            ik.step(target)
+            for _ in range(substeps):
+                mujoco.mj_step(m, d)
+        d.time += 1.0  # a jump, as a snapshot's restore makes: no pair across it
+        ik.step(target)
+    assert seen.period == pytest.approx(0.01)
+    pairs = seen.followed["right"]
+    assert len(pairs) == 19  # each tick after the first, until the jump
+    times = np.array([t for t, _, _ in pairs])
+    np.testing.assert_allclose(np.diff(times), 0.01)
+    # The joint IK moves most moves the same way in the simulation while IK moves it (IK
+    # arrives within ten ticks; the servos trail on after).
+    steps = np.array([c for _, c, _ in pairs])
+    moved = np.array([q for _, _, q in pairs])
+    k = int(np.argmax(np.abs(steps).sum(axis=0)))
+    moving = np.abs(steps[:, k]) > 1e-3
+    assert 5 <= moving.sum() < 19
+    assert np.all(np.sign(moved[moving, k]) == np.sign(steps[moving, k]))
+
+
+def test_how_much_of_a_reversal_the_joint_follows_by_hand(il: ModuleType) -> None:
+    seen = il.Watched(held=0.01, period=0.01)
+    e1 = il.ARM_JOINTS.index("e1")
+
+    def joints(x: float) -> np.ndarray:
+        out = np.zeros(7)
+        out[e1] = x
+        return out
+
+    # IK: +20, -20, +20 mrad, then a gap, then -20; the joint: +8, -5, +1, then -3.
+    for t, ik, sim in ((0.0, 0.02, 0.008), (0.01, -0.02, -0.005), (0.02, 0.02, 0.001)):
+        seen.followed.setdefault("right", []).append((t, joints(ik), joints(sim)))
+    seen.followed["right"].append((0.5, joints(-0.02), joints(-0.003)))
+    # Then IK stops: a reversal by rounding, which does not count.
+    seen.followed["right"].append((0.51, joints(1e-17), joints(-0.001)))
+    text = il.passed_on(seen, "right", "right_e1")
+    # Reversals at the second and third periods only (the fourth comes after a gap).
+    assert text == (
+        "  right_e1, in the 2 of 5 periods where IK's step reversed: IK's step 20.0 mrad "
+        "(median), the simulated joint's motion 3.0 mrad, reversing with it in 100%"
+    )
+    assert "never reverses" in il.passed_on(seen, "right", "right_s0")
 
 
 def test_a_joint_flipping_between_its_speed_bounds_is_counted(il: ModuleType) -> None:
