@@ -242,10 +242,10 @@ def watching(held: float, scene: DressingScene) -> Iterator[Watched]:
                 for side in tight:
                     if np.any(c.G[r, dofs[side]] != 0.0):
                         tight[side].append(rows[r])
+        seen.period = dt
         for side, error in errors.items():
             seen.note(side, error, tight[side])
             now = (step[dofs[side]].copy(), scene.data.qpos[sim_q[side]].copy(), scene.data.time)
-            seen.period = dt
             if side in last and abs(now[2] - last[side][2] - dt) < 1e-9:
                 moved = now[1] - last[side][1]
                 seen.followed.setdefault(side, []).append((last[side][2], last[side][0], moved))

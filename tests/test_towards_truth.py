@@ -166,13 +166,13 @@ class Scripted(FieldProbe):
 
     def __init__(self, first: list[list[float]], second: list[list[float]]) -> None:
         super().__init__(no_force, dim=3)
-        self.forces, self.later, self.starts = list(first), [list(second)], 0
+        self.forces, self.second, self.starts = list(first), list(second), 0
 
     def move_to(self, point: np.ndarray) -> None:
         if np.array_equal(point, W0[0]):
             self.starts += 1
-            if self.starts > 1:
-                self.forces = self.later.pop(0) if self.later else []
+            if self.starts == 2:
+                self.forces = self.second
         super().move_to(point)
 
     def move_towards(self, goal: np.ndarray, threshold: float) -> Resistance | None:
