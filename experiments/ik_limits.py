@@ -2,7 +2,7 @@
 
     .venv/bin/python experiments/ik_limits.py [--users user1 user4] [--w0-offset 0.1]
         [--jacket coarse] [--seed 0] [--held 0.01] [--resistance-point target|gripper]
-        [--detect both|rising] [--direction change|signed]
+        [--detect both|rising] [--direction change|signed] [--damping MU [--below S]]
 
 ``tracking`` in a trial's record splits how far the gripper trails its target into IK's part
 and the servos' (``experiments/gripper_lag.py``). In Table II IK's part is nil; from a W0 10 cm
@@ -22,7 +22,10 @@ to the others: the fixed gripper orientation, the posture). Over all its steps, 
 how often each joint was at a speed bound and how often at the bound opposite the one it
 was at in the step before (a chattering joint flips at nearly every step); for the joint
 that flips most, how far the simulated joint moves in the control periods where IK's step
-of it reverses, and whether it reverses too.
+of it reverses, and whether it reverses too. Then where it flips, against the arm's other
+steps: the joint's angle and the least singular value of the arm's frame task Jacobian (near
+0, a singularity), and along each flipping step how much the task's error falls against
+what IK's linear model of it predicts.
 
 Then, for each resistance the physics probe returned, whether IK was held back at that tick,
 how far the gripper was from its target, and whether the update stepped towards the true
@@ -30,6 +33,14 @@ path (as ``experiments/towards_truth.py`` judges it) seen from the returned poin
 the target; the two differ with ``--resistance-point gripper``. A resistance at the fixed
 final waypoint moves no waypoint, so it is counted apart. docs/physics.md quotes the figures
 ("Which limit holds IK back").
+
+``--damping MU`` is a what-if (docs/physics.md, "A damped solve"). It sets the damping of
+every control tick's solve (mink's ``solve_ik(damping=...)``, 1e-12 in the package) to MU. With
+``--below S`` it damps only the ticks where either arm's least singular value is below S, by
+``MU (1 - (sigma / S)^2)``: damped least squares switched on near a singularity only, the idea
+of Nakamura and Hanafusa (1986), who measured nearness by the manipulability instead. Both of
+a user's runs use it. Each user's last line is the trial's outcome, to set beside a run
+without it.
 """
 
 from __future__ import annotations
@@ -83,6 +94,26 @@ class Row(NamedTuple):
     """What holds the arm: the joint, or the geom it is kept off (the other arm's)."""
 
 
+class Tick(NamedTuple):
+    """One arm's control tick, for why a joint flips between its speed bounds."""
+
+    angles: np.ndarray
+    """The arm's seven joint angles before the step (rad)."""
+    sigma: float
+    """The least singular value of the arm's frame task Jacobian over its seven joints,
+    weighted by the task's costs: near 0 the arm is at a singularity, where IK's linear model
+    says some joint motion hardly moves the gripper."""
+    flipped: frozenset[str]
+    """The joints at the speed bound opposite the one they were at the tick before."""
+    gap: float
+    """IK's endpoint's distance from its target before the step (m)."""
+    along: tuple[float, float, float, float] | None
+    """At a step with an arm joint at a speed bound, the frame task's weighted squared error
+    (``|cost * e|^2``, the position in m, the orientation in rad) before the step, half-way
+    along it and after it, and after it as IK's linear model (``e + J dq``) predicts; else
+    None."""
+
+
 class Felt(NamedTuple):
     """Where the arm was at a resistance the probe returned."""
 
@@ -122,8 +153,11 @@ class Watched:
     own motion over it (rad)."""
     period: float = 0.0
     """The control period (s)."""
+    ticks: dict[str, list[Tick]] = field(default_factory=dict)
+    """Per side, every step's conditioning (``why_it_flips``)."""
 
-    def note(self, side: str, error: float, tight: list[Row]) -> None:
+    def note(self, side: str, error: float, tight: list[Row]) -> frozenset[str]:
+        """Count one step; returns the joints that flipped between speed bounds in it."""
         self.steps[side] += 1
         self.last[side] = error
         speed = {(r.what, r.name[-2]) for r in tight if r.kind == "joint speed"}
@@ -132,8 +166,11 @@ class Watched:
         self.at_speed_bound.setdefault(side, Counter()).update({j for j, _ in speed})
         self.flips.setdefault(side, Counter()).update(flipped)
         self._speed[side] = speed
-        if error <= self.held:
-            return
+        if error > self.held:
+            self._held_back(side, tight)
+        return frozenset(flipped)
+
+    def _held_back(self, side: str, tight: list[Row]) -> None:
         self.held_steps[side] += 1
         kinds = {r.kind for r in tight} or {"none"}
         self.kinds.setdefault(side, Counter()).update(kinds)
@@ -194,6 +231,7 @@ def watching(held: float, scene: DressingScene) -> Iterator[Watched]:
     solve = mink.solve_ik
     names: dict[int, list[Row]] = {}
     dofs: dict[str, np.ndarray] = {}  # IK's model, filled at its first tick
+    scratch: list[mink.Configuration] = []  # IK's model, to evaluate the task along a step
     m = scene.model
     geoms = scene.handles.human.geom_ids(m)
     # The simulated arm joints, and the last control tick's IK step, their angles and time.
@@ -243,8 +281,27 @@ def watching(held: float, scene: DressingScene) -> Iterator[Watched]:
                     if np.any(c.G[r, dofs[side]] != 0.0):
                         tight[side].append(rows[r])
         seen.period = dt
+        frames = {
+            str(t.frame_name).split("_")[0]: t for t in tasks if isinstance(t, mink.FrameTask)
+        }
+        if not scratch:
+            scratch.append(mink.Configuration(model))
         for side, error in errors.items():
-            seen.note(side, error, tight[side])
+            flipped = seen.note(side, error, tight[side])
+            at_bound = any(r.kind == "joint speed" for r in tight[side])
+            seen.ticks.setdefault(side, []).append(
+                _tick(
+                    frames[side],
+                    configuration,
+                    scratch[0],
+                    velocity,
+                    dt,
+                    dofs[side],
+                    flipped,
+                    error,
+                    at_bound,
+                )
+            )
             now = (step[dofs[side]].copy(), scene.data.qpos[sim_q[side]].copy(), scene.data.time)
             if side in last and abs(now[2] - last[side][2] - dt) < 1e-9:
                 moved = now[1] - last[side][1]
@@ -270,6 +327,44 @@ def watching(held: float, scene: DressingScene) -> Iterator[Watched]:
     finally:
         mink.solve_ik = solve
         PhysicsProbe.move_towards = towards  # type: ignore[method-assign]
+
+
+def _sigma(task: mink.FrameTask, jac: np.ndarray, dofs: np.ndarray) -> float:
+    """The least singular value of ``task``'s Jacobian ``jac`` over ``dofs``, weighted by the
+    task's costs."""
+    return float(np.linalg.svd(task.cost[:, None] * jac[:, dofs], compute_uv=False)[-1])
+
+
+def _tick(
+    task: mink.FrameTask,
+    configuration: mink.Configuration,
+    scratch: mink.Configuration,
+    velocity: np.ndarray,
+    dt: float,
+    dofs: np.ndarray,
+    flipped: frozenset[str],
+    gap: float,
+    at_bound: bool,
+) -> Tick:
+    """One arm's conditioning at IK's step ``velocity * dt`` from ``configuration``
+    (``Tick``); ``dofs`` are the arm's."""
+    model = configuration.model
+    jac = task.compute_jacobian(configuration)
+    sigma = _sigma(task, jac, dofs)
+    along = None
+    if at_bound:
+        error = task.compute_error(configuration)
+
+        def cost(e: np.ndarray) -> float:
+            return float(np.sum((task.cost * e) ** 2))
+
+        after = []
+        for frac in (0.5, 1.0):
+            scratch.update(configuration.integrate(velocity, frac * dt))
+            after.append(cost(task.compute_error(scratch)))
+        along = (cost(error), after[0], after[1], cost(error + jac @ (velocity * dt)))
+    angles = configuration.q[model.jnt_qposadr[model.dof_jntid[dofs]]].copy()
+    return Tick(angles, sigma, flipped, gap, along)
 
 
 def _towards(step: np.ndarray, truth: Polyline, point: np.ndarray) -> bool:
@@ -358,7 +453,9 @@ def report(user: str, seen: Watched, same: bool, side: str = "right") -> str:
             + ", ".join(f"{j} {n} ({flips[j]})" for j, n in bound.most_common(3))
         )
         if flips:
-            lines.append(passed_on(seen, side, flips.most_common(1)[0][0]))
+            joint = flips.most_common(1)[0][0]
+            lines.append(passed_on(seen, side, joint))
+            lines.append(why_it_flips(seen, side, joint))
     return "\n".join(lines)
 
 
@@ -386,6 +483,89 @@ def passed_on(seen: Watched, side: str, joint: str) -> str:
     )
 
 
+def why_it_flips(seen: Watched, side: str, joint: str) -> str:
+    """Where ``joint`` is when it flips between its speed bounds, against the arm's other
+    steps: its angle, the arm's least singular value (``Tick.sigma``), and along the flipping
+    steps, how the frame task's error changes against IK's linear model of it."""
+    k = [f"{side}_{j}" for j in ARM_JOINTS].index(joint)
+    ticks = seen.ticks.get(side, [])
+    flips = [t for t in ticks if joint in t.flipped]
+    rest = [t for t in ticks if joint not in t.flipped]
+    if not flips or not rest:
+        return f"  {joint}: {len(flips)} flips in {len(ticks)} steps, nothing to compare"
+
+    def where(part: list[Tick]) -> str:
+        angle = np.array([t.angles[k] for t in part])
+        sigma = statistics.median(t.sigma for t in part)
+        gap = statistics.median(t.gap for t in part) * 100
+        return (
+            f"at {np.median(angle):.2f} rad ({angle.min():.2f} to {angle.max():.2f}), "
+            f"the least singular value {sigma:.2g}, IK {gap:.1f} cm from its target"
+        )
+
+    along = np.array([t.along for t in flips if t.along is not None])
+    before, half, after, model = along.T
+    over = np.mean((half < before) & (half < after))
+    return (
+        f"  {joint} at its {len(flips)} flips: {where(flips)}; in the arm's other "
+        f"{len(rest)} steps: {where(rest)} (medians, ranges). Along a flipping step the task's "
+        f"error is least half-way in {over:.0%}; it falls from "
+        f"{np.median(before) * 1e6:.0f}e-6 by {np.median(before - after) * 1e6:.2f}e-6 "
+        f"(medians) where IK's linear model predicts {np.median(before - model) * 1e6:.2f}e-6"
+    )
+
+
+@contextlib.contextmanager
+def damped(mu: float | None, below: float | None) -> Iterator[list[int]]:
+    """While the block runs, every control tick's IK solve has damping ``mu`` (all of them,
+    or with ``below``, those where an arm's least singular value is below it, scaled down to
+    0 there); yields the count of damped solves. With ``mu`` None nothing changes."""
+    count = [0]
+    if mu is None:
+        yield count
+        return
+    solve = mink.solve_ik
+
+    def solve_damped(
+        configuration: mink.Configuration, tasks: Any, dt: float, solver: str, *args: Any, **kw: Any
+    ) -> np.ndarray:
+        if not any(isinstance(limit, StepCollisionLimit) for limit in kw.get("limits") or []):
+            return solve(configuration, tasks, dt, solver, *args, **kw)
+        damping = mu
+        if below is not None:
+            dofs = _arm_dofs(configuration.model)
+            sigma = min(
+                _sigma(t, t.compute_jacobian(configuration), dofs[str(t.frame_name).split("_")[0]])
+                for t in tasks
+                if isinstance(t, mink.FrameTask)
+            )
+            damping = mu * (1.0 - (sigma / below) ** 2) if sigma < below else 0.0
+        if damping > 0.0:
+            count[0] += 1
+            kw["damping"] = damping
+        return solve(configuration, tasks, dt, solver, *args, **kw)
+
+    mink.solve_ik = solve_damped
+    try:
+        yield count
+    finally:
+        mink.solve_ik = solve
+
+
+def outcome(record: dict[str, Any], side: str = "right") -> str:
+    """The trial's outcome for ``side``, in one line."""
+    arm = next(a for a in record["arms"] if a["side"] == side)
+    error = arm["error_final"]["mean"] * 100 if arm.get("error_final") else float("nan")
+    start = arm["error_initial"]["mean"] * 100 if arm.get("error_initial") else float("nan")
+    on = bool(arm.get("jacket_on") and arm["jacket_on"]["on"])
+    person = max((arm.get("peak_person") or {"": 0.0}).values())
+    return (
+        f"  outcome: {arm['termination']} after {arm['iterations']} iterations, energy "
+        f"{sum(arm['energies']):.1f}, mean path error {start:.1f} -> {error:.1f} cm, jacket "
+        f"{'on' if on else 'not on'}, peak force on the person {person:.1f} N"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--users", nargs="+", default=["user1"])
@@ -396,6 +576,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--resistance-point", default="target", help=", ".join(RESISTANCE_POINTS))
     ap.add_argument("--detect", default="both", help=", ".join(DETECT_MODES))
     ap.add_argument("--direction", default="change", help=", ".join(DIRECTIONS))
+    ap.add_argument("--damping", type=float, default=None)
+    ap.add_argument("--below", type=float, default=None)
     args = ap.parse_args(argv)
     try:
         for user in args.users:
@@ -403,6 +585,10 @@ def main(argv: list[str] | None = None) -> int:
                 raise InvalidName("--users", user, USER_NAMES)
         if not 0.0 < args.held < 1.0:
             raise ConfigError("--held", f"must be in (0, 1) m; got {args.held}")
+        if args.damping is not None and not 0.0 <= args.damping <= 1.0:
+            raise ConfigError("--damping", f"must be in [0, 1]; got {args.damping}")
+        if args.below is not None and (args.damping is None or not 0.0 < args.below < 1.0):
+            raise ConfigError("--below", f"needs --damping and must be in (0, 1); got {args.below}")
         config = TrialConfig(
             jacket=args.jacket,
             w0_offset=args.w0_offset,
@@ -416,14 +602,19 @@ def main(argv: list[str] | None = None) -> int:
     for user in args.users:
         profile = builtin_user(user)
         scene = build_scene(profile.body, SceneOptions(jacket=config.jacket))
-        with watching(args.held, scene) as seen:
-            record = run_trial(profile, config, scene=scene)
-        plain = run_trial(profile, config)
+        with damped(args.damping, args.below) as count:
+            with watching(args.held, scene) as seen:
+                record = run_trial(profile, config, scene=scene)
+            solves = count[0]
+            plain = run_trial(profile, config)
         same = {k: v for k, v in record.items() if k not in MACHINE} == {
             k: v for k, v in plain.items() if k not in MACHINE
         }
         print(report(user, seen, same), flush=True)
         print(resistance_report(record, seen), flush=True)
+        if args.damping is not None:
+            print(f"  damped: {solves} of {seen.steps['right']} control ticks", flush=True)
+        print(outcome(record), flush=True)
     return 0
 
 

@@ -6,6 +6,7 @@ import subprocess
 import sys
 from types import ModuleType
 
+import mink
 import mujoco
 import numpy as np
 import pytest
@@ -223,12 +224,179 @@ def test_each_resistance_is_judged_from_the_point_and_from_the_target(il: Module
         il.resistance_report(record, seen)
 
 
-def test_a_bad_user_exits_2() -> None:
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--users", "nobody"], "--users: unknown value 'nobody'; valid values are: user1, user2"),
+        (["--damping", "2"], "--damping: must be in [0, 1]; got 2.0"),
+        (["--below", "0.02"], "--below: needs --damping and must be in (0, 1); got 0.02"),
+    ],
+)
+def test_bad_arguments_exit_2(args: list[str], message: str) -> None:
     done = subprocess.run(
-        [sys.executable, str(EXPERIMENTS / "ik_limits.py"), "--users", "nobody"],
+        [sys.executable, str(EXPERIMENTS / "ik_limits.py"), *args],
         capture_output=True,
         text=True,
     )
     assert done.returncode == 2
-    assert "--users: unknown value 'nobody'; valid values are: user1, user2" in done.stderr
+    assert message in done.stderr
     assert "Traceback" not in done.stderr
+
+
+def test_a_step_is_followed_along_its_line_and_the_linear_model_errs_to_second_order(
+    il: ModuleType, scene: DressingScene
+) -> None:
+    ik = RobotIK(scene, MotionConfig())
+    q0 = ik.configuration.q.copy()
+    outwards = ik.endpoint("right") + np.array([0.0, -0.25, 0.0])
+    with il.watching(0.01, scene) as seen:
+        ik.step({"right": outwards, "left": ik.endpoint("left")})  # at the joint speeds
+    ticks = seen.ticks["right"]
+    assert len(ticks) == 1 and ticks[0].along is not None
+    before, half, after, _ = ticks[0].along
+    task = ik.tasks["right"]
+    # The third figure is the task's error where IK's step took the arm.
+    moved = float(np.sum((task.cost * task.compute_error(ik.configuration)) ** 2))
+    assert after == pytest.approx(moved, rel=1e-12)
+    assert before == pytest.approx(0.25**2, rel=1e-3)  # 25 cm off, position cost 1
+    assert before > half > after
+    np.testing.assert_array_equal(ticks[0].angles, q0[il._arm_dofs(ik.model)["right"]])
+    # The linear model's error is of second order in the step: a half step, a quarter of it.
+    velocity = (ik.configuration.q - q0) / 0.01  # IK's model has hinges and slides only
+    ik.configuration.update(q0)
+    scratch = mink.Configuration(ik.model)
+    dofs = il._arm_dofs(ik.model)["right"]
+    gaps = []
+    for scale in (1.0, 0.5):
+        t = il._tick(
+            task, ik.configuration, scratch, velocity * scale, 0.01, dofs, frozenset(), 0.0, True
+        )
+        assert t.along is not None
+        gaps.append(abs(t.along[2] - t.along[3]))
+    assert t.along[2] > 0.0 and gaps[1] > 0.0
+    assert 3.5 < gaps[0] / gaps[1] < 4.5
+
+
+def test_the_arm_loses_a_direction_where_its_elbow_is_straightest(
+    il: ModuleType, scene: DressingScene
+) -> None:
+    # Baxter's forearm is offset 6.9 cm from the upper arm at e1 and 1 cm at w1, so the arm is
+    # straightest, and bending the elbow hardly moves the gripper, near
+    # atan(0.069 / 0.364) - atan(0.010 / 0.374) = 0.16 rad, not at e1 = 0 (just where depends
+    # a little on the other joints).
+    ik = RobotIK(scene, MotionConfig())
+    m, cfg = ik.model, ik.configuration
+    q0 = cfg.q.copy()
+    task = ik.tasks["right"]
+    task.set_target(cfg.get_transform_frame_to_world("right_endpoint", "site"))
+    scratch = mink.Configuration(m)
+    dofs = il._arm_dofs(m)["right"]
+    e1 = m.jnt_qposadr[m.joint("right_e1").id]
+
+    def sigma(angle: float) -> float:
+        q = q0.copy()
+        q[e1] = angle
+        cfg.update(q)
+        return il._tick(
+            task, cfg, scratch, np.zeros(m.nv), 0.01, dofs, frozenset(), 0.0, False
+        ).sigma
+
+    held = sigma(q0[e1])
+    angles = np.linspace(0.0, 0.4, 21)
+    sweep = np.array([sigma(a) for a in angles])
+    cfg.update(q0)
+    assert q0[e1] > 2.0 and held > 0.1
+    assert 0.1 <= angles[np.argmin(sweep)] <= 0.25
+    assert sweep.min() < 0.05 * held
+
+
+def test_why_a_joint_flips_is_reported_by_hand(il: ModuleType) -> None:
+    seen = il.Watched(held=0.01)
+    e1 = il.ARM_JOINTS.index("e1")
+
+    def tick(angle: float, sigma: float, flipped: bool, along: tuple | None) -> object:
+        angles = np.zeros(7)
+        angles[e1] = angle
+        gap = 0.03 if flipped else 0.001
+        return il.Tick(angles, sigma, frozenset({"right_e1"} if flipped else ()), gap, along)
+
+    seen.ticks["right"] = [
+        tick(2.0, 0.2, False, None),
+        tick(1.0, 0.1, False, (5.0, 4.0, 3.0, 2.0)),  # at a bound, not flipping
+        tick(0.15, 0.004, True, (3.0e-6, 2.0e-6, 2.9e-6, 1.0e-6)),  # least half-way
+        tick(0.17, 0.002, True, (2.9e-6, 2.95e-6, 3.1e-6, 0.9e-6)),  # worse all along
+        tick(0.16, 0.003, True, (3.1e-6, 2.0e-6, 3.0e-6, 1.1e-6)),
+    ]
+    text = il.why_it_flips(seen, "right", "right_e1")
+    assert text == (
+        "  right_e1 at its 3 flips: at 0.16 rad (0.15 to 0.17), the least singular value "
+        "0.003, IK 3.0 cm from its target; in the arm's other 2 steps: at 1.50 rad (1.00 "
+        "to 2.00), the least singular value 0.15, IK 0.1 cm from its target (medians, "
+        "ranges). Along a flipping step the task's error is least half-way in 67%; it falls "
+        "from 3e-6 by 0.10e-6 (medians) where IK's linear model predicts 2.00e-6"
+    )
+    assert "nothing to compare" in il.why_it_flips(seen, "right", "right_s0")
+
+
+def test_damping_acts_on_control_ticks_only_and_with_below_only_near_a_singularity(
+    il: ModuleType, scene: DressingScene, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    seen: list[float | None] = []
+    solve = mink.solve_ik
+
+    def recording(*args: object, **kw: object) -> np.ndarray:
+        seen.append(kw.get("damping"))  # type: ignore[arg-type]
+        return solve(*args, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(mink, "solve_ik", recording)
+    ik = RobotIK(scene, MotionConfig())
+    q0 = ik.configuration.q.copy()
+    hold = {s: ik.endpoint(s) for s in ("right", "left")}
+    with il.damped(0.01, None) as count:
+        ik.step(hold)
+        solve_arm_pose({"right": hold["right"]}, model=ik.model)  # not a control tick
+    assert count == [1] and seen[0] == 0.01 and seen[1] is None
+    assert mink.solve_ik is recording  # put back
+    # Near the straight elbow only: at the holding pose the arm is far from it.
+    ik.configuration.update(q0)
+    seen.clear()
+    with il.damped(0.01, 0.02) as count:
+        ik.step(hold)
+        q = q0.copy()
+        q[ik.model.jnt_qposadr[ik.model.joint("right_e1").id]] = 0.16
+        ik.configuration.update(q)
+        task = ik.tasks["right"]
+        task.set_target(ik.configuration.get_transform_frame_to_world("right_endpoint", "site"))
+        dofs = il._arm_dofs(ik.model)["right"]
+        sigma = il._sigma(task, task.compute_jacobian(ik.configuration), dofs)
+        # The arm points up, out of RobotIK's reach check: solve as its step does.
+        mink.solve_ik(ik.configuration, [task, ik.posture], 0.01, "daqp", limits=ik.limits)
+    ik.configuration.update(q0)
+    assert count == [1] and sigma < 0.02
+    assert seen[0] is None
+    assert seen[1] == pytest.approx(0.01 * (1.0 - (sigma / 0.02) ** 2), rel=1e-12)
+    with il.damped(None, None) as count:
+        ik.step(hold)
+    assert count == [0] and seen[2] is None
+
+
+def test_the_outcome_line_by_hand(il: ModuleType) -> None:
+    arm = {
+        "side": "right",
+        "termination": "converged",
+        "iterations": 2,
+        "energies": [5.0, 0.5],
+        "error_initial": {"mean": 0.06},
+        "error_final": {"mean": 0.053},
+        "jacket_on": {"on": True},
+        "peak_person": {"torso": 4.7, "right_upper_arm": 8.54},
+    }
+    text = il.outcome({"arms": [arm, {**arm, "side": "left"}]})
+    assert text == (
+        "  outcome: converged after 2 iterations, energy 5.5, mean path error 6.0 -> 5.3 cm, "
+        "jacket on, peak force on the person 8.5 N"
+    )
+    skipped = {**arm, "error_final": None, "jacket_on": None, "peak_person": {}}
+    assert "-> nan cm, jacket not on, peak force on the person 0.0 N" in il.outcome(
+        {"arms": [skipped]}
+    )
