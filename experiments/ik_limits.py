@@ -585,8 +585,8 @@ def main(argv: list[str] | None = None) -> int:
                 raise InvalidName("--users", user, USER_NAMES)
         if not 0.0 < args.held < 1.0:
             raise ConfigError("--held", f"must be in (0, 1) m; got {args.held}")
-        if args.damping is not None and not 0.0 <= args.damping <= 1.0:
-            raise ConfigError("--damping", f"must be in [0, 1]; got {args.damping}")
+        if args.damping is not None and not 0.0 < args.damping <= 1.0:
+            raise ConfigError("--damping", f"must be in (0, 1]; got {args.damping}")
         if args.below is not None and (args.damping is None or not 0.0 < args.below < 1.0):
             raise ConfigError("--below", f"needs --damping and must be in (0, 1); got {args.below}")
         config = TrialConfig(

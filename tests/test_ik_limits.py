@@ -228,7 +228,8 @@ def test_each_resistance_is_judged_from_the_point_and_from_the_target(il: Module
     ("args", "message"),
     [
         (["--users", "nobody"], "--users: unknown value 'nobody'; valid values are: user1, user2"),
-        (["--damping", "2"], "--damping: must be in [0, 1]; got 2.0"),
+        (["--damping", "2"], "--damping: must be in (0, 1]; got 2.0"),
+        (["--damping", "0"], "--damping: must be in (0, 1]; got 0.0"),
         (["--below", "0.02"], "--below: needs --damping and must be in (0, 1); got 0.02"),
     ],
 )
