@@ -525,6 +525,7 @@ def damped(mu: float | None, below: float | None) -> Iterator[list[int]]:
         yield count
         return
     solve = mink.solve_ik
+    dofs: dict[str, np.ndarray] = {}  # IK's model, filled at its first tick
 
     def solve_damped(
         configuration: mink.Configuration, tasks: Any, dt: float, solver: str, *args: Any, **kw: Any
@@ -533,7 +534,8 @@ def damped(mu: float | None, below: float | None) -> Iterator[list[int]]:
             return solve(configuration, tasks, dt, solver, *args, **kw)
         damping = mu
         if below is not None:
-            dofs = _arm_dofs(configuration.model)
+            if not dofs:
+                dofs.update(_arm_dofs(configuration.model))
             sigma = min(
                 _sigma(t, t.compute_jacobian(configuration), dofs[str(t.frame_name).split("_")[0]])
                 for t in tasks
