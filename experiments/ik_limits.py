@@ -515,6 +515,15 @@ def why_it_flips(seen: Watched, side: str, joint: str) -> str:
     )
 
 
+def check_damping(mu: float | None, below: float | None, prefix: str = "--") -> None:
+    """Raise ``ConfigError`` naming the option unless ``damped(mu, below)`` can run."""
+    if mu is not None and not 0.0 < mu <= 1.0:
+        raise ConfigError(f"{prefix}damping", f"must be in (0, 1]; got {mu}")
+    if below is not None and (mu is None or not 0.0 < below < 1.0):
+        needs = f"needs {prefix}damping and must be in (0, 1); got {below}"
+        raise ConfigError(f"{prefix}below", needs)
+
+
 @contextlib.contextmanager
 def damped(mu: float | None, below: float | None) -> Iterator[list[int]]:
     """While the block runs, every control tick's IK solve has damping ``mu`` (all of them,
@@ -587,10 +596,7 @@ def main(argv: list[str] | None = None) -> int:
                 raise InvalidName("--users", user, USER_NAMES)
         if not 0.0 < args.held < 1.0:
             raise ConfigError("--held", f"must be in (0, 1) m; got {args.held}")
-        if args.damping is not None and not 0.0 < args.damping <= 1.0:
-            raise ConfigError("--damping", f"must be in (0, 1]; got {args.damping}")
-        if args.below is not None and (args.damping is None or not 0.0 < args.below < 1.0):
-            raise ConfigError("--below", f"needs --damping and must be in (0, 1); got {args.below}")
+        check_damping(args.damping, args.below)
         config = TrialConfig(
             jacket=args.jacket,
             w0_offset=args.w0_offset,

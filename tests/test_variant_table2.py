@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
 from types import ModuleType
 
 import pytest
-from experiment_scripts import load_experiment
+from experiment_scripts import EXPERIMENTS, load_experiment
 
 from dressing_sim.dressing.rig import RigConfig
 from dressing_sim.errors import ConfigError, InvalidName
@@ -43,3 +45,30 @@ def test_an_integer_field_parses_to_an_int(vt: ModuleType) -> None:
 def test_a_missing_or_bad_value_names_the_setting(vt: ModuleType, item: str) -> None:
     with pytest.raises(ConfigError, match="--jacket friction"):
         vt.parse_settings([item], JacketOptions, "jacket")
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--ik-damping", "0"], "--ik-damping: must be in (0, 1]; got 0.0"),
+        (["--ik-below", "0.02"], "--ik-below: needs --ik-damping and must be in (0, 1); got 0.02"),
+        (["--ik-damping", "0.01", "--ik-below", "1"], "--ik-below: needs --ik-damping"),
+    ],
+)
+def test_bad_ik_damping_exits_2_before_any_file_is_written(
+    vt: ModuleType,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    tmp_path: Path,
+    args: list[str],
+    message: str,
+) -> None:
+    monkeypatch.syspath_prepend(str(EXPERIMENTS))  # as when the script runs
+    out = tmp_path / "run"
+    monkeypatch.setattr(sys, "argv", ["variant_table2.py", *args, "--out", str(out)])
+    monkeypatch.setattr(vt, "run_trials", lambda *a, **k: pytest.fail("trials ran"))
+    with pytest.raises(SystemExit) as stop:
+        vt.main()
+    assert stop.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
