@@ -582,11 +582,13 @@ def load_baselines(
 
 
 def machine_folder(m: dict[str, Any]) -> str:
-    """The folder name of a kind of machine under ``machines/``: its CPU's name, readable,
-    and a hash of everything :func:`_kind` compares (CPU, SIMD extensions, BLAS kernels)."""
-    cpu = re.sub(r"[^a-z0-9]+", "-", str(m.get("cpu", "unknown")).lower()).strip("-")[:40]
+    """The folder name of a kind of machine under ``machines/``: its widest SIMD extension
+    and its BLAS kernels, readable, and a hash of everything :func:`_kind` compares."""
+    simd, blas = _kind(m)
+    words = " ".join([simd[-1] if simd else "no-simd", *blas])
+    readable = re.sub(r"[^a-z0-9]+", "-", words.lower()).strip("-")[:40]
     digest = hashlib.sha256(json.dumps(_kind(m)).encode()).hexdigest()[:8]
-    return f"{cpu or 'unknown'}-{digest}"
+    return f"{readable}-{digest}"
 
 
 # -------------------------------------------------------------------------------- comparing
@@ -702,16 +704,18 @@ def version_notes(docs: dict[str, dict[str, Any]]) -> list[str]:
                 f"unchanged tree, `{COMMAND} --this-machine` gives this kind of machine its own"
             )
         elif "source" in doc:
-            notes.append(f"note: {name}: this kind of machine's own golden ({doc['source']})")
+            made = "" if there.get("cpu") == here.get("cpu") else f", made on {there.get('cpu')}"
+            notes.append(f"note: {name}: this kind of machine's own golden ({doc['source']}{made})")
     return notes
 
 
-def _kind(m: dict[str, Any]) -> tuple[Any, ...]:
-    """What decides a machine's rounding: the CPU, its SIMD extensions and the BLAS kernels.
-    Files written before ``machine()`` kept BLAS only may list an OpenMP runtime; it is not
-    compared."""
-    blas = tuple(b for b in m.get("blas", []) if not str(b).startswith("openmp"))
-    return (m.get("cpu"), tuple(m.get("simd", [])), blas)
+def _kind(m: dict[str, Any]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """What decides a machine's rounding: its SIMD extensions and the BLAS kernels. Not the
+    CPU's name: two hosts of one Intel Xeon, one naming its clock and one not, made the
+    same baselines bit for bit. Files written before ``machine()`` kept BLAS only may list
+    an OpenMP runtime; it is not compared."""
+    blas = tuple(str(b) for b in m.get("blas", []) if not str(b).startswith("openmp"))
+    return (tuple(str(s) for s in m.get("simd", [])), blas)
 
 
 def _machine_text(m: dict[str, Any]) -> str:

@@ -219,10 +219,29 @@ def test_this_kind_of_machine_uses_its_own_golden_where_it_has_one(tmp_path: Pat
     assert "--this-machine" in str(info.value)
     # Folder names are stable and tell kinds apart.
     assert regress.machine_folder(OTHER_MACHINE) == regress.machine_folder(dict(OTHER_MACHINE))
-    assert regress.machine_folder(OTHER_MACHINE).startswith("other-cpu-")
+    assert regress.machine_folder(OTHER_MACHINE).startswith("avx2-openblas-haswell-")
     assert regress.machine_folder({**OTHER_MACHINE, "simd": []}) != regress.machine_folder(
         OTHER_MACHINE
     )
+
+
+def test_a_host_naming_its_cpu_otherwise_shares_its_kinds_goldens(tmp_path: Path) -> None:
+    # One Intel Xeon named itself with its clock and one without; their baselines were the
+    # same bit for bit. The kind is what decides rounding (SIMD, BLAS), not the name.
+    here = machine()
+    renamed = {**here, "cpu": f"{here['cpu']} @ 9.99GHz"}
+    assert regress.machine_folder(renamed) == regress.machine_folder(here)
+    own_dir = tmp_path / regress.MACHINES / regress.machine_folder(here)
+    own_dir.mkdir(parents=True)
+    _write(tmp_path, {**_doc(), "machine": OTHER_MACHINE})
+    _write(own_dir, {**_doc(_summary([12.0, 6.0, 4.0], [3.0, 0.0])), "machine": renamed})
+    docs = regress.load_baselines(tmp_path, ["user1-adam"])
+    assert docs["user1-adam"]["arms"]["right"]["golden"]["energies"] == [12.0, 6.0, 4.0]
+    (note,) = regress.version_notes(docs)
+    assert f"own golden (machines/{own_dir.name}/user1-adam.json, made on {renamed['cpu']})" in note
+    # Another BLAS kernel is another kind, whatever the CPU is called.
+    other_blas = {**here, "blas": ["openblas Zen"]}
+    assert regress.machine_folder(other_blas) != regress.machine_folder(here)
 
 
 def test_update_deletes_other_machines_goldens_and_this_machine_touches_only_its_own(
