@@ -584,10 +584,11 @@ def load_baselines(
 def machine_folder(m: dict[str, Any]) -> str:
     """The folder name of a kind of machine under ``machines/``: its widest SIMD extension
     and its BLAS kernels, readable, and a hash of everything :func:`_kind` compares."""
-    simd, blas = _kind(m)
+    kind = _kind(m)
+    simd, blas = kind
     words = " ".join([simd[-1] if simd else "no-simd", *blas])
     readable = re.sub(r"[^a-z0-9]+", "-", words.lower()).strip("-")[:40]
-    digest = hashlib.sha256(json.dumps(_kind(m)).encode()).hexdigest()[:8]
+    digest = hashlib.sha256(json.dumps(kind).encode()).hexdigest()[:8]
     return f"{readable}-{digest}"
 
 
