@@ -534,7 +534,9 @@ def damped(mu: float | None, below: float | None) -> Iterator[list[int]]:
         yield count
         return
     solve = mink.solve_ik
-    dofs: dict[str, np.ndarray] = {}  # IK's model, filled at its first tick
+    # Filled at the first tick and kept across trials (variant_table2 runs many in one block):
+    # IK's model is Baxter's joints plus fixed person geoms, so its dofs never move.
+    dofs: dict[str, np.ndarray] = {}
 
     def solve_damped(
         configuration: mink.Configuration, tasks: Any, dt: float, solver: str, *args: Any, **kw: Any
