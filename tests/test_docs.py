@@ -63,10 +63,17 @@ def test_table2_lists_each_builtin_user_once() -> None:
     full = _table2s(physics.split("\n## Table II\n", 1)[1].split("\n## ", 1)[0])
     # The paper's test and --detect rising on the AMD machine, the paper's test on the Intel one.
     assert len(full) == 3, "Table II: paper test, --detect rising, paper test on the Intel Xeon"
+    default = _table2s(
+        physics.split("\n## Table II with the default jacket\n", 1)[1].split("\n## ", 1)[0]
+    )
+    assert len(default) == 1, "Table II with the default jacket: the paper's test"
     readme = (ROOT / "README.md").read_text()
     summary = _table2s(readme.split("\n## Results in physics\n", 1)[1].split("\n## ", 1)[0])
-    assert summary == [full[2]], "the README's Table II is the Intel Xeon's of docs/physics.md"
-    for rows in full:
+    assert summary == [default[0], full[2]], (
+        "the README's Table IIs are docs/physics.md's: the default jacket's, then the coarse "
+        "jacket's on the Intel Xeon"
+    )
+    for rows in [*full, *default]:
         assert [_cells(r)[0] for r in rows[2:]] == sorted(USER_NAMES)
 
 
