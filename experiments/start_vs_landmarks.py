@@ -15,8 +15,8 @@ and ``perceived`` landmarks still describe what vision saw; ``initial_path`` is 
 It patches ``perceive`` in its own process and runs the trials there (``run_trials`` with one
 job: its workers are fresh interpreters that would not see the patch); run two at once on
 different users to use two cores. Everything else is ``dressing-sim experiment --jacket
-coarse``: Adam, the paper's test, seeds 0-4. docs/physics.md quotes the result ("How
-fragile these counts are").
+coarse`` (or ``--jacket default``): Adam, the paper's test, seeds 0-4. docs/physics.md quotes
+the results ("How fragile these counts are", "Table II with the default jacket").
 """
 
 from __future__ import annotations
@@ -41,6 +41,7 @@ def main() -> None:
     parser.add_argument("--users", nargs="+", default=["user1", "user2", "user3"])
     parser.add_argument("--trials", type=int, default=5)
     parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--jacket", choices=("coarse", "default"), default="coarse")
     args = parser.parse_args()
     seen = perceive_module.perceive
 
@@ -58,7 +59,7 @@ def main() -> None:
 
     perceive_module.perceive = with_true_landmarks
     profiles = [builtin_user(u) for u in args.users]
-    config = TrialConfig(jacket="coarse")
+    config = TrialConfig(jacket=args.jacket)
     out = ensure_dir(args.out)
     payload = {
         "users": list(args.users),
