@@ -16,7 +16,7 @@ from dressing_sim.dressing.calibrate import calibration_curve
 from dressing_sim.dressing.trial import TrialConfig
 from dressing_sim.users import builtin_user
 
-CONFIG = TrialConfig(jacket="coarse", perception="truth")
+TAU_F = TrialConfig().force.threshold  # N; the same for both jackets
 
 
 # The analyses use the coarse jacket; `dressing-sim dress` and `experiment` use the default one.
@@ -30,13 +30,13 @@ def down(request: pytest.FixtureRequest) -> list[dict[str, Any]]:
 
 def test_zero_offset_path_stays_under_the_threshold(down: list[dict[str, Any]]) -> None:
     assert down[0]["first_detection"] is None
-    assert down[0]["peak_windowed"] < CONFIG.force.threshold
+    assert down[0]["peak_windowed"] < TAU_F
     assert down[0]["status"] == "ok"
 
 
 def test_force_grows_with_the_offset_below_the_arm(down: list[dict[str, Any]]) -> None:
     peaks = [row["peak_windowed"] for row in down]
-    assert peaks == sorted(peaks) and peaks[-1] > CONFIG.force.threshold
+    assert peaks == sorted(peaks) and peaks[-1] > TAU_F
     # 6 cm below is detected; 3 cm is at the edge of the armhole's slack: with the coarse
     # jacket 10.9 N on one machine, 3.9 N on another, with the default one 5.6 N
     # (docs/physics.md: Calibration), so it is not asserted.
