@@ -83,6 +83,15 @@ def check_record(rec: dict[str, Any], config: TrialConfig) -> int:
                 assert retreat[key].keys() == {"cloth", "robot"}
                 assert min(retreat[key].values()) >= 0.0
         check_tracking(arm, config.resistance_point)
+        # Measured when the approach ends, so present for every arm the optimiser ran, and
+        # its two parts add up to the whole.
+        start = arm["armhole_start"]
+        assert bool(start) or not arm["optimised"]
+        if start:
+            assert start.keys() == {"to_hand", "aim_to_hand", "to_aim", "across_hand"}
+            assert all(math.isfinite(v) for v in start.values())
+            assert start["across_hand"] >= 0.0
+            assert start["to_hand"] == pytest.approx(start["aim_to_hand"] + start["to_aim"])
     assert rec["peak_person_force_sustained"] <= rec["peak_person_force"]
     assert rec["energy"] == pytest.approx(sum(sum(a["energies"]) for a in rec["arms"]))
     assert rec["termination"] in TERMINATIONS

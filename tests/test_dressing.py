@@ -331,6 +331,37 @@ def test_w0_offset_moves_elbow_and_shoulder_below_the_arm() -> None:
     assert np.allclose(moved[1:] - w0[1:], [[0.0, 0.0, -0.05]] * 2)
 
 
+def test_armhole_at_start_hand_computed() -> None:
+    from dressing_sim.dressing.trial import armhole_at_start, grip_offset
+    from dressing_sim.scene.compose import SceneOptions, build_scene
+    from dressing_sim.scene.jacket import vertex_positions
+
+    scene = build_scene(builtin_user("user1").body, SceneOptions(jacket="coarse"))
+    m, d = scene.model, scene.data
+    hand = d.site_xpos[scene.handles.human.site_id(m, "right", "hand")].copy()
+    layout = scene.handles.jacket
+    centre = vertex_positions(m, d, layout)[layout.right_armhole].mean(axis=0)
+    # An aim 3 cm beyond the hand in +x, with W0's first segment pointing back (-x), so the
+    # approach is straight along +x (approach_direction's armhole normal).
+    aim = hand + np.array([0.03, 0.01, -0.02])
+    w0 = np.array([aim, aim - [0.3, 0.0, 0.0], aim - [0.3, 0.0, -0.3]]) + grip_offset(scene)
+    start = armhole_at_start(scene, "right", w0)
+    assert start["aim_to_hand"] == pytest.approx(0.03, abs=1e-12)
+    assert start["to_hand"] == pytest.approx(centre[0] - hand[0], abs=1e-12)
+    assert start["to_aim"] == pytest.approx(centre[0] - aim[0], abs=1e-12)
+    assert start["across_hand"] == pytest.approx(math.hypot(*(centre - hand)[1:]), abs=1e-12)
+
+
+def test_with_the_true_landmarks_the_robot_aims_at_the_hand(
+    records: list[dict[str, Any]],
+) -> None:
+    # Perception is then the simulator's hand site, so the aim's error is only how far the
+    # person's hand has drifted from its start pose during the approach.
+    start = records[0]["arms"][0]["armhole_start"]
+    assert abs(start["aim_to_hand"]) < 0.005
+    assert records[0]["arms"][1]["armhole_start"] == {}  # the left arm is not attempted
+
+
 def test_dress_says_why_each_unfinished_arm_stopped(records: list[dict[str, Any]]) -> None:
     from dressing_sim.cli import _arm_notes
 

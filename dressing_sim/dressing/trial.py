@@ -211,6 +211,34 @@ def jacket_on(scene: DressingScene, side: str) -> dict[str, Any]:
     return {"on": on, "fraction": frac, "winding": round(winding, 6)}
 
 
+def armhole_at_start(scene: DressingScene, side: str, w0: np.ndarray) -> dict[str, float]:
+    """Where the armhole is when the path starts, against the hand, along the approach (m).
+
+    Measured once the approach has ended, along :func:`approach_direction` (positive: beyond
+    the hand, away from the robot). The armhole goes on only when the hand is in it as the
+    gripper sets off, and in Table II most armholes that end off were short of the hand here.
+    ``to_hand`` (armhole centre minus hand) is the sum of two parts: ``aim_to_hand``, the
+    perceived hand (where the robot aims the armhole) minus the hand, which is perception's
+    error, and ``to_aim``, the armhole centre minus the perceived hand, which is how far the
+    cloth lags or leads where the gripper put it. ``across_hand`` is how far the armhole centre
+    is from the hand across the approach (m, at least 0): a hand off the armhole's centre by
+    most of its half-width (0.10-0.12 m in the flat jacket) meets the cloth beside the hole.
+    """
+    m, d = scene.model, scene.data
+    layout = scene.handles.jacket
+    centre = vertex_positions(m, d, layout)[getattr(layout, f"{side}_armhole")].mean(axis=0)
+    hand = d.site_xpos[scene.handles.human.site_id(m, side, "hand")]
+    aim = np.asarray(w0[0], dtype=float) - grip_offset(scene)
+    a = approach_direction(w0)
+    rel = centre - hand
+    return {
+        "to_hand": float(rel @ a),
+        "aim_to_hand": float((aim - hand) @ a),
+        "to_aim": float((centre - aim) @ a),
+        "across_hand": float(np.linalg.norm(rel - (rel @ a) * a)),
+    }
+
+
 def path_error(path: np.ndarray, truth: np.ndarray) -> dict[str, float]:
     """The paper's error of a path against the ground truth (sum and mean over waypoints, m)."""
     dist = Polyline(truth).distances(np.asarray(path, dtype=float))
@@ -254,6 +282,9 @@ class ArmRecord:
     tracking: dict[str, dict[str, float]] = field(default_factory=lambda: Tracking().to_dict())
     """How far the gripper trailed its moving target (:class:`~dressing_sim.dressing.rig.Tracking`;
     no ticks for an arm that did not move)."""
+    armhole_start: dict[str, float] = field(default_factory=dict)
+    """Where the armhole was against the hand when the path started
+    (:func:`armhole_at_start`; empty for an arm whose approach did not end)."""
 
     def to_dict(self) -> dict[str, Any]:
         res = self.result
@@ -289,6 +320,7 @@ class ArmRecord:
             "resistance_changes": self.changes,
             "resistance_grippers": self.grippers,
             "tracking": self.tracking,
+            "armhole_start": self.armhole_start,
         }
         return out
 
@@ -546,10 +578,12 @@ def _dress_arm(
     grippers: list[list[float]] = []
     result: OptimisationResult | None = None
     termination, message = "converged", ""
+    start: dict[str, float] = {}
     try:
         # The person moves the hand to the start while the robot waits.
         w0 = plan.initial_path
         approach(rig, person, side, plan.start_pose, w0, config)
+        start = armhole_at_start(scene, side, w0)
         probe = PhysicsProbe(rig, w0[0], point=config.resistance_point)
         sources, changes, grippers = probe.sources, probe.changes, probe.grippers
 
@@ -602,6 +636,7 @@ def _dress_arm(
         rig.peaks.backoff.to_dict() if rig.peaks.backoff is not None else {},
         grippers,
         rig.tracking.to_dict(),
+        start,
     )
 
 
@@ -654,4 +689,12 @@ def _execute(rig: DressingRig, probe: PhysicsProbe, path: np.ndarray) -> None:
         rig.move_line(p, watch=False)
 
 
-__all__ = ["Snapshot", "TrialConfig", "grip_offset", "jacket_on", "path_error", "run_trial"]
+__all__ = [
+    "Snapshot",
+    "TrialConfig",
+    "armhole_at_start",
+    "grip_offset",
+    "jacket_on",
+    "path_error",
+    "run_trial",
+]
