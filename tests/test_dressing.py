@@ -362,6 +362,21 @@ def test_with_the_true_landmarks_the_robot_aims_at_the_hand(
     assert records[0]["arms"][1]["armhole_start"] == {}  # the left arm is not attempted
 
 
+def test_a_start_the_gripper_cannot_reach_ends_the_trial_not_the_run(tmp_path: Path) -> None:
+    # With a 0.3 m approach a start must lie within 0.70 m of the shoulder mount, and none of
+    # user5's movement-space means does: each trial is recorded unreachable and the run goes
+    # on (it used to stop the whole experiment with exit code 2 at the first such trial).
+    out = tmp_path / "far"
+    args = ["dress", "--user", "user5", "--trials", "2", "--approach", "0.3"]
+    assert main([*args, "--jacket", "coarse", "--perception", "truth", "--out", str(out)]) == 0
+    got = read_trials(out / "trials.jsonl")
+    assert [(r["trial"], r["termination"], r["arms"]) for r in got] == [
+        (0, "unreachable", []),
+        (1, "unreachable", []),
+    ]
+    assert "less the approach, 0.30 m" in got[0]["message"]
+
+
 def test_dress_says_why_each_unfinished_arm_stopped(records: list[dict[str, Any]]) -> None:
     from dressing_sim.cli import _arm_notes
 

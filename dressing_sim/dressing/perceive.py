@@ -6,7 +6,8 @@ vision pipeline's hand positions feed a Gaussian mixture (BIC picks the number o
 the start is the heaviest component mean the gripper can reach with the grip offset added
 (IK converges, and the point is ``TrialConfig.approach`` inside the reach that the motion
 checks, ``MAX_REACH`` from the shoulder mount, so the approach from beyond the hand stays
-reachable).
+reachable). When no mean is, the trial ends ``unreachable`` (:class:`StartUnreachable`) and
+an experiment goes on with the next one.
 For the second (left) arm the start must also be within the jacket's reach of the dressed
 side: no further than ``RigConfig.tether`` from where the right gripper ends (the perceived
 right shoulder plus the grip offset). When no component mean is, the heaviest reachable one
@@ -22,6 +23,7 @@ everything else is the same.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -48,6 +50,13 @@ class PerceptionFailed(ProbeAborted):
 
     def __init__(self, message: str) -> None:
         super().__init__("perception_failed", message)
+
+
+class StartUnreachable(ProbeAborted):
+    """No movement-space mean is a start the gripper can reach, the approach beyond it included."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__("unreachable", message)
 
 
 @dataclass
@@ -105,6 +114,28 @@ class _Eyes:
         estimate = self.estimator.estimate(frame)
         self.last_frame, self.last_estimate = frame, estimate
         return {lm: estimate.joints[side][lm] for lm in LANDMARKS}
+
+
+def _start_within(
+    space: MovementSpace,
+    reachable: Callable[[np.ndarray], bool],
+    scene: DressingScene,
+    side: str,
+    reach: float,
+    approach: float,
+) -> tuple[int, np.ndarray]:
+    """:func:`choose_start`, with "no mean is reachable" a trial's end, not bad input: it
+    depends on the user's movement space as much as on the settings."""
+    try:
+        return choose_start(space, reachable)
+    except ConfigError:
+        _reset(scene)
+        raise StartUnreachable(
+            f"none of the {space.n_components} {side}-hand movement-space means is a start the "
+            f"gripper reaches: each must be within {reach:.2f} m of the shoulder mount "
+            f"(MAX_REACH {MAX_REACH:.2f} m less the approach, {approach:.2f} m) "
+            "and solvable by IK"
+        ) from None
 
 
 def perceive(
@@ -166,7 +197,9 @@ def perceive(
         # The second arm: where the first arm's gripper ends (its perceived shoulder).
         dressed = plans[SIDES[0]].initial_path[-1] if k > 0 else None
         if dressed is None:
-            index, mean = choose_start(space, reachable)
+            index, mean = _start_within(
+                space, reachable, scene, side, reach, float(config.approach)
+            )
         else:
             tether = float(config.rig.tether)
 
@@ -179,7 +212,9 @@ def perceive(
             try:
                 index, mean = choose_start(space, wearable)
             except ConfigError:
-                index, mean = choose_start(space, reachable)
+                index, mean = _start_within(
+                    space, reachable, scene, side, reach, float(config.approach)
+                )
                 gap = float(np.linalg.norm(mean + offset - dressed))
                 if not config.beyond_jacket_reach:
                     blocked = (
