@@ -375,6 +375,9 @@ def test_a_start_the_gripper_cannot_reach_ends_the_trial_not_the_run(tmp_path: P
         (1, "unreachable", []),
     ]
     assert "less the approach, 0.30 m" in got[0]["message"]
+    # The summary counts them, though they have no arms.
+    row = next(line for line in (out / "table2.md").read_text().splitlines() if "| user5 |" in line)
+    assert row.endswith("| 0.0 / 0.0 | before dressing: unreachable 2 |")
 
 
 def test_dress_says_why_each_unfinished_arm_stopped(records: list[dict[str, Any]]) -> None:

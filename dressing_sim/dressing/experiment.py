@@ -298,6 +298,9 @@ def summarise(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             "peak_person_force": max(r["peak_person_force"] for r in rs),
             "peak_person_force_sustained": _sustained(rs),
             "terminations": _counts(a["termination"] for r in rs for a in r["arms"]),
+            # Trials that ended before an arm was dressed (perception failed, no reachable
+            # start) have no arms to count above.
+            "before_dressing": _counts(r["termination"] for r in rs if not r["arms"]),
         }
     return out
 
@@ -343,6 +346,10 @@ def table_ii(summary: dict[str, dict[str, Any]]) -> str:
         paper = PAPER_TABLE_II.get(s["user"])
         p = [_fmt(paper[k]) for k in ("iterations", "time", "energy")] if paper else ["-"] * 3
         terms = ", ".join(f"{k} {v}" for k, v in sorted(s["terminations"].items()))
+        early = s.get("before_dressing", {})
+        if early:
+            before = "before dressing: " + ", ".join(f"{k} {v}" for k, v in sorted(early.items()))
+            terms = f"{terms}; {before}" if terms else before
         lines.append(
             f"| {s['user']} | {s['optimiser']} | {s['trials']} | {_fmt(s['iterations'])} "
             f"| {_fmt(s['time'], 1)} | {_fmt(s['energy'])} | {p[0]} | {p[1]} | {p[2]} "
