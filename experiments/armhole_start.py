@@ -6,10 +6,11 @@ Every arm the optimiser ran records ``armhole_start`` (``dressing_sim.dressing.t
 armhole_at_start``): once the approach has ended, how far the armhole centre is beyond the
 hand along the approach (``to_hand``, m; negative when it is short of the hand, on the robot's
 side), split into perception's part (``aim_to_hand``: the perceived hand, where the robot aims
-the armhole, minus the hand) and the cloth's (``to_aim``: the armhole centre minus the aim).
-This prints those arms sorted by ``to_hand`` with whether the armhole ended on, then how many
-ended on among the arms whose armhole started more than ``--short`` short of the hand and
-among the rest, and the median of each part for the arms that ended on and off.
+the armhole, minus the hand) and the cloth's (``to_aim``: the armhole centre minus the aim),
+and how far the armhole centre is from the hand across the approach (``across_hand``, m, at
+least 0). This prints those arms sorted by ``to_hand`` with whether the armhole ended on, then
+how many ended on among the arms whose armhole started more than ``--short`` short of the hand
+and among the rest, and the median of each part for the arms that ended on and off.
 docs/physics.md quotes these counts ("Where the armhole is lost").
 """
 
@@ -24,6 +25,8 @@ from dressing_sim.dressing.experiment import read_run
 from dressing_sim.errors import DressingSimError
 
 PARTS = ("to_hand", "aim_to_hand", "to_aim", "across_hand")
+UNSIGNED = {"across_hand"}
+"""Parts that are distances, shown without a sign."""
 
 
 class Start(NamedTuple):
@@ -63,15 +66,15 @@ def starts(run: Path) -> list[Start]:
     return sorted(out, key=lambda s: (s.to_hand, s.user, s.seed, s.side))
 
 
-def _median_cm(values: list[float | None], signed: bool = True) -> str:
-    known = [v for v in values if v is not None]
-    return _cm(statistics.median(known), signed) if known else "-"
-
-
-def _cm(value: float | None, signed: bool = True) -> str:
+def _cm(part: str, value: float | None) -> str:
     if value is None:
         return "-"
-    return f"{100 * value:+.1f}" if signed else f"{100 * value:.1f}"
+    return f"{100 * value:.1f}" if part in UNSIGNED else f"{100 * value:+.1f}"
+
+
+def _median_cm(part: str, values: list[float | None]) -> str:
+    known = [v for v in values if v is not None]
+    return _cm(part, statistics.median(known)) if known else "-"
 
 
 def summary(got: list[Start], short: float) -> str:
@@ -89,7 +92,7 @@ def summary(got: list[Start], short: float) -> str:
         ("ended on", [s for s in got if s.on]),
         ("ended off", [s for s in got if not s.on]),
     ):
-        cols = [_median_cm([getattr(s, k) for s in group], k != "across_hand") for k in PARTS]
+        cols = [_median_cm(k, [getattr(s, k) for s in group]) for k in PARTS]
         widths = (7, 11, 6, 11)
         cells = "  ".join(f"{c:>{w}}" for c, w in zip(cols, widths, strict=True))
         lines.append(f"  {label:<9} ({len(group):>2})  {cells}")
@@ -103,8 +106,7 @@ def table(got: list[Start]) -> str:
         "|---|---|---|---|---|---|---|---|",
     ]
     for s in got:
-        cells = [s.user, str(s.seed), s.side]
-        cells += [_cm(getattr(s, k), signed=k != "across_hand") for k in PARTS]
+        cells = [s.user, str(s.seed), s.side, *(_cm(k, getattr(s, k)) for k in PARTS)]
         rows.append(f"| {' | '.join(cells)} | {'yes' if s.on else 'no'} |")
     return "\n".join(rows)
 

@@ -346,7 +346,7 @@ def table_ii(summary: dict[str, dict[str, Any]]) -> str:
         paper = PAPER_TABLE_II.get(s["user"])
         p = [_fmt(paper[k]) for k in ("iterations", "time", "energy")] if paper else ["-"] * 3
         terms = ", ".join(f"{k} {v}" for k, v in sorted(s["terminations"].items()))
-        early = s.get("before_dressing", {})
+        early = s["before_dressing"]
         if early:
             before = "before dressing: " + ", ".join(f"{k} {v}" for k, v in sorted(early.items()))
             terms = f"{terms}; {before}" if terms else before

@@ -121,7 +121,6 @@ def _start_within(
     reachable: Callable[[np.ndarray], bool],
     scene: DressingScene,
     side: str,
-    reach: float,
     approach: float,
 ) -> tuple[int, np.ndarray]:
     """:func:`choose_start`, with "no mean is reachable" a trial's end, not bad input: it
@@ -132,8 +131,8 @@ def _start_within(
         _reset(scene)
         raise StartUnreachable(
             f"none of the {space.n_components} {side}-hand movement-space means is a start the "
-            f"gripper reaches: each must be within {reach:.2f} m of the shoulder mount "
-            f"(MAX_REACH {MAX_REACH:.2f} m less the approach, {approach:.2f} m) "
+            f"gripper reaches: each must be within {MAX_REACH - approach:.2f} m of the shoulder "
+            f"mount (MAX_REACH {MAX_REACH:.2f} m less the approach, {approach:.2f} m) "
             "and solvable by IK"
         ) from None
 
@@ -197,9 +196,7 @@ def perceive(
         # The second arm: where the first arm's gripper ends (its perceived shoulder).
         dressed = plans[SIDES[0]].initial_path[-1] if k > 0 else None
         if dressed is None:
-            index, mean = _start_within(
-                space, reachable, scene, side, reach, float(config.approach)
-            )
+            index, mean = _start_within(space, reachable, scene, side, float(config.approach))
         else:
             tether = float(config.rig.tether)
 
@@ -212,9 +209,7 @@ def perceive(
             try:
                 index, mean = choose_start(space, wearable)
             except ConfigError:
-                index, mean = _start_within(
-                    space, reachable, scene, side, reach, float(config.approach)
-                )
+                index, mean = _start_within(space, reachable, scene, side, float(config.approach))
                 gap = float(np.linalg.norm(mean + offset - dressed))
                 if not config.beyond_jacket_reach:
                     blocked = (
