@@ -461,6 +461,9 @@ class TrialArgs:
     the motion; below 65 (the lowest ISO limit)."""
     approach: float = 0.10
     """How far beyond the hand the armhole starts its approach (m); 0.02-0.3."""
+    approach_rise: float = 0.0
+    """How far below the start the approach comes in before rising straight up to it (m);
+    0-0.2, 0 by default (under study)."""
     w0_offset: float = 0.0
     """Move W0's elbow and shoulder this far below the perceived arm (m): a controlled
     perception error; 0-0.2."""
@@ -494,6 +497,7 @@ class TrialArgs:
             ),
             safety=SafetyConfig(warn=self.warn, abort=self.abort),
             approach=self.approach,
+            approach_rise=self.approach_rise,
             w0_offset=self.w0_offset,
             resistance_point=self.resistance_point,
             beyond_jacket_reach=self.beyond_jacket_reach,

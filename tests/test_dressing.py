@@ -133,6 +133,8 @@ def test_the_summary_file_is_strict_json(records: list[dict[str, Any]], tmp_path
         ({"seed": -1}, "seed"),
         ({"w0_offset": -0.01}, "w0_offset"),
         ({"w0_offset": 0.5}, "w0_offset"),
+        ({"approach_rise": -0.01}, "approach_rise"),
+        ({"approach_rise": 0.25}, "approach_rise"),
         ({"beyond_jacket_reach": "yes"}, "beyond_jacket_reach"),
         ({"resistance_point": "elbow"}, "resistance_point"),
         ({"force": ForceConfig(threshold=15.0)}, "threshold"),
@@ -167,6 +169,7 @@ def test_the_cli_defaults_are_the_trial_defaults() -> None:
         (["dress", "--abort", "70"], "abort: must be a finite number in (15, 65) N"),
         (["dress", "--warn", "40"], "abort: must be a finite number in (40, 65) N"),
         (["dress", "--approach", "0.5"], "approach"),
+        (["dress", "--approach-rise", "0.3"], "approach_rise: must be a finite number in"),
         (["dress", "--detect", "sideways"], "detect: unknown value 'sideways'"),
         (["dress", "--trials", "0"], "trials"),
         (["dress", "--trials", "-1"], "trials"),
@@ -331,6 +334,40 @@ def test_w0_offset_moves_elbow_and_shoulder_below_the_arm() -> None:
     assert np.allclose(moved[1:] - w0[1:], [[0.0, 0.0, -0.05]] * 2)
 
 
+class _Recorder:
+    """Stands in for the rig and the person in :func:`trial.approach`: keeps the goals."""
+
+    def __init__(self) -> None:
+        self.goals: list[np.ndarray] = []
+
+    def move_line(self, goal: np.ndarray, *, watch: bool) -> None:
+        assert not watch  # the approach is unwatched: the tare comes after it
+        self.goals.append(np.asarray(goal, dtype=float).copy())
+
+    def __getattr__(self, name: str) -> Any:
+        return lambda *args, **kwargs: None  # aim, square_to, hold, tare, begin
+
+
+@pytest.mark.parametrize("rise", [0.0, 0.08])
+def test_the_approach_comes_in_below_and_rises_to_the_start(rise: float) -> None:
+    from dressing_sim.dressing.trial import approach, approach_direction
+
+    w0 = np.array([[0.6, -0.3, 0.9], [0.5, -0.3, 1.1], [0.3, -0.3, 1.3]])
+    a = approach_direction(w0)
+    config = TrialConfig(approach=0.1, approach_rise=rise)
+    rig, person = _Recorder(), _Recorder()
+    approach(rig, person, "right", {}, w0, config)  # type: ignore[arg-type]
+    down = np.array([0.0, 0.0, rise])
+    expected = [w0[0] - 0.1 * a - down, w0[0] - down, w0[0]] if rise else [w0[0] - 0.1 * a, w0[0]]
+    assert len(rig.goals) == len(expected)
+    for got, want in zip(rig.goals, expected, strict=True):
+        assert np.allclose(got, want, atol=1e-12)
+    # The last leg is straight up by the rise, and the approach starts `approach` from the
+    # point the rise begins at (the start rule keeps both inside the reach).
+    assert np.allclose(rig.goals[-1] - rig.goals[-2], [0.0, 0.0, rise] if rise else 0.1 * a)
+    assert np.linalg.norm(rig.goals[0] - (w0[0] - down)) == pytest.approx(0.1, abs=1e-12)
+
+
 def test_armhole_at_start_hand_computed() -> None:
     from dressing_sim.dressing.trial import armhole_at_start, grip_offset
     from dressing_sim.scene.compose import SceneOptions, build_scene
@@ -362,19 +399,30 @@ def test_with_the_true_landmarks_the_robot_aims_at_the_hand(
     assert records[0]["arms"][1]["armhole_start"] == {}  # the left arm is not attempted
 
 
-def test_a_start_the_gripper_cannot_reach_ends_the_trial_not_the_run(tmp_path: Path) -> None:
-    # With a 0.3 m approach a start must lie within 0.70 m of the shoulder mount, and none of
-    # user5's movement-space means does: each trial is recorded unreachable and the run goes
-    # on (it used to stop the whole experiment with exit code 2 at the first such trial).
+@pytest.mark.parametrize(
+    ("approach", "needle"),
+    [
+        (["--approach", "0.3"], "within 0.70 m of the shoulder mount (MAX_REACH 1.00 m less the "),
+        (["--approach", "0.1", "--approach-rise", "0.2"], "as must the point 0.20 m below it"),
+    ],
+)
+def test_a_start_the_gripper_cannot_reach_ends_the_trial_not_the_run(
+    approach: list[str], needle: str, tmp_path: Path
+) -> None:
+    # With a 0.3 m approach a start must lie within 0.70 m of the shoulder mount; with a 0.1 m
+    # approach and a 0.2 m rise, so must the point 0.2 m below the start, within 0.90 m. None
+    # of user5's movement-space means passes either (with the 0.1 m approach alone they do):
+    # each trial is recorded unreachable and the run goes on (it used to stop the whole
+    # experiment with exit code 2 at the first such trial).
     out = tmp_path / "far"
-    args = ["dress", "--user", "user5", "--trials", "2", "--approach", "0.3"]
+    args = ["dress", "--user", "user5", "--trials", "2", *approach]
     assert main([*args, "--jacket", "coarse", "--perception", "truth", "--out", str(out)]) == 0
     got = read_trials(out / "trials.jsonl")
     assert [(r["trial"], r["termination"], r["arms"]) for r in got] == [
         (0, "unreachable", []),
         (1, "unreachable", []),
     ]
-    assert "less the approach, 0.30 m" in got[0]["message"]
+    assert needle in got[0]["message"]
     # The summary counts them, though they have no arms.
     row = next(line for line in (out / "table2.md").read_text().splitlines() if "| user5 |" in line)
     assert row.endswith("| 0.0 / 0.0 | before dressing: unreachable 2 |")

@@ -5,9 +5,10 @@ profile's ``reach`` ranges with the trial's seed) while the top depth camera wat
 vision pipeline's hand positions feed a Gaussian mixture (BIC picks the number of components);
 the start is the heaviest component mean the gripper can reach with the grip offset added
 (IK converges, and the point is ``TrialConfig.approach`` inside the reach that the motion
-checks, ``MAX_REACH`` from the shoulder mount, so the approach from beyond the hand stays
-reachable). When no mean is, the trial ends ``unreachable`` (:class:`StartUnreachable`) and
-an experiment goes on with the next one.
+checks, ``MAX_REACH`` from the shoulder mount, as is the point ``TrialConfig.approach_rise``
+below it, so the approach from beyond the hand, and below it, stays reachable). When no mean
+is, the trial ends ``unreachable`` (:class:`StartUnreachable`) and an experiment goes on with
+the next one.
 For the second (left) arm the start must also be within the jacket's reach of the dressed
 side: no further than ``RigConfig.tether`` from where the right gripper ends (the perceived
 right shoulder plus the grip offset). When no component mean is, the heaviest reachable one
@@ -121,7 +122,7 @@ def _start_within(
     reachable: Callable[[np.ndarray], bool],
     scene: DressingScene,
     side: str,
-    approach: float,
+    config: Any,
 ) -> tuple[int, np.ndarray]:
     """:func:`choose_start`, with "no mean is reachable" a trial's end, not bad input: it
     depends on the user's movement space as much as on the settings."""
@@ -131,10 +132,14 @@ def _start_within(
         _reset(scene)
         raise StartUnreachable(
             f"none of the {space.n_components} {side}-hand movement-space means is a start the "
-            f"gripper reaches: each must be within {MAX_REACH - approach:.2f} m of the shoulder "
-            f"mount (MAX_REACH {MAX_REACH:.2f} m less the approach, {approach:.2f} m) "
-            "and solvable by IK"
+            f"gripper reaches: each must be within {MAX_REACH - config.approach:.2f} m of the "
+            f"shoulder mount (MAX_REACH {MAX_REACH:.2f} m less the approach, "
+            f"{config.approach:.2f} m){_and_below(config.approach_rise)} and solvable by IK"
         ) from None
+
+
+def _and_below(rise: float) -> str:
+    return f", as must the point {rise:.2f} m below it (the approach's rise)," if rise else ""
 
 
 def perceive(
@@ -158,9 +163,11 @@ def perceive(
     robot_data = mujoco.MjData(robot_model)
     mujoco.mj_forward(robot_model, robot_data)
     mounts = {s: robot_data.xpos[robot_model.body(f"{s}_upper_shoulder").id].copy() for s in SIDES}
-    # The approach starts config.approach beyond the hand and the optimiser moves waypoints
-    # from there, so a start is kept that far inside the reach the motion checks.
+    # The approach starts config.approach beyond the hand (and below it, the rise) and the
+    # optimiser moves waypoints from there, so a start is kept that far inside the reach the
+    # motion checks; the rise is straight down, so the point it begins at is checked exactly.
     reach = MAX_REACH - float(config.approach)
+    below = np.array([0.0, 0.0, float(config.approach_rise)])
     plans: dict[str, ArmPlan] = {}
     summary: dict[str, Any] = {"mode": config.perception}
     spaces: dict[str, MovementSpace] = {}
@@ -187,8 +194,10 @@ def perceive(
         space = fit_movement_space(points, seed=config.seed)
 
         def reachable(mean: np.ndarray, side: str = side) -> bool:
-            if float(np.linalg.norm(mean + offset - mounts[side])) > reach:
-                return False
+            start = mean + offset
+            for point in (start, start - below):
+                if float(np.linalg.norm(point - mounts[side])) > reach:
+                    return False
             pose = solve_arm_pose({side: mean + offset}, model=robot_model, iterations=200)
             return pose.position_error < 0.01
 
@@ -196,7 +205,7 @@ def perceive(
         # The second arm: where the first arm's gripper ends (its perceived shoulder).
         dressed = plans[SIDES[0]].initial_path[-1] if k > 0 else None
         if dressed is None:
-            index, mean = _start_within(space, reachable, scene, side, float(config.approach))
+            index, mean = _start_within(space, reachable, scene, side, config)
         else:
             tether = float(config.rig.tether)
 
@@ -209,7 +218,7 @@ def perceive(
             try:
                 index, mean = choose_start(space, wearable)
             except ConfigError:
-                index, mean = _start_within(space, reachable, scene, side, float(config.approach))
+                index, mean = _start_within(space, reachable, scene, side, config)
                 gap = float(np.linalg.norm(mean + offset - dressed))
                 if not config.beyond_jacket_reach:
                     blocked = (

@@ -76,6 +76,10 @@ class TrialConfig:
     """Per-axis wrist sensor noise (N); 0 turns it off."""
     approach: float = 0.10
     """How far beyond the hand the armhole starts its approach (m); 0.02-0.3."""
+    approach_rise: float = 0.0
+    """How far below the start the approach comes in before it rises straight up to the
+    start (m); 0-0.2, 0 (a straight approach) by default. An option under study: see
+    docs/physics.md, "Where the armhole is lost"."""
     settle: float = 1.0
     """Time the person takes to move the hand to the start before the robot comes (s)."""
     motion: MotionConfig = field(default_factory=MotionConfig)
@@ -113,6 +117,7 @@ class TrialConfig:
         real("tau_energy", self.tau_energy, 0.0, 1e6, "N")
         real("sensor_noise", self.sensor_noise, 0.0, 5.0, "N")
         real("approach", self.approach, 0.02, 0.3, "m")
+        real("approach_rise", self.approach_rise, 0.0, 0.2, "m")
         real("settle", self.settle, 0.0, 10.0, "s")
         real("w0_offset", self.w0_offset, 0.0, 0.2, "m")
         boolean("beyond_jacket_reach", self.beyond_jacket_reach)
@@ -665,7 +670,10 @@ def approach(
     w0: np.ndarray,
     config: TrialConfig,
 ) -> None:
-    """Person to the start; armhole over the hand from beyond it (unwatched); tare; follow."""
+    """Person to the start; armhole over the hand from beyond it (unwatched); tare; follow.
+
+    With ``config.approach_rise`` the armhole comes in that far below the start and ends by
+    rising straight up to it, so its lower rim meets the hanging hand from below."""
     person.following = False
     person.aim(rig.scene, side, start_pose)
     if side == "right":
@@ -675,7 +683,10 @@ def approach(
         rig.square_to(w0[1], w0[2])
     rig.hold(config.settle)
     a = approach_direction(w0)
-    rig.move_line(w0[0] - config.approach * a, watch=False)
+    below = np.array([0.0, 0.0, config.approach_rise])
+    rig.move_line(w0[0] - config.approach * a - below, watch=False)
+    if config.approach_rise > 0.0:
+        rig.move_line(w0[0] - below, watch=False)
     rig.move_line(w0[0], watch=False)
     rig.hold(0.2)
     rig.tare()
