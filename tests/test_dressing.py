@@ -426,6 +426,7 @@ def test_a_start_the_gripper_cannot_reach_ends_the_trial_not_the_run(
     # The summary counts them, though they have no arms.
     row = next(line for line in (out / "table2.md").read_text().splitlines() if "| user5 |" in line)
     assert row.endswith("| 0.0 / 0.0 | before dressing: unreachable 2 |")
+    assert "| user5 | adam | 2 (0 dressed) | - | - | - |" in row
 
 
 def test_dress_says_why_each_unfinished_arm_stopped(records: list[dict[str, Any]]) -> None:
@@ -503,6 +504,35 @@ def test_the_error_columns_count_only_the_arms_the_optimiser_ran(
     assert summarise([old])["user1|adam"]["error_initial"][0] == pytest.approx(np.mean(both))
     nothing = {**rec, "arms": [{**a, "optimised": False} for a in rec["arms"]]}
     assert "| - -> - |" in table_ii(summarise([nothing]))
+
+
+def test_trials_that_ended_before_dressing_are_not_averaged_as_zeros(
+    records: list[dict[str, Any]],
+) -> None:
+    rec = records[0]
+    early = {
+        **rec,
+        "trial": 1,
+        "arms": [],
+        "termination": "unreachable",
+        "iterations": 0,
+        "energy": 0.0,
+        "wall_time": 0.2,
+        "sim_time": 0.0,
+    }
+    s = summarise([rec, early])["user1|adam"]
+    assert (s["trials"], s["dressed"]) == (2, 1)
+    assert s["iterations"] == (rec["iterations"] / 2.0, 0.0)  # one trial: std 0
+    assert s["energy"] == (rec["energy"], 0.0)
+    assert s["time"] == (rec["wall_time"], 0.0)
+    assert s["before_dressing"] == {"unreachable": 1}
+    row = next(line for line in table_ii({"user1|adam": s}).splitlines() if "| user1 |" in line)
+    assert row.startswith(
+        f"| user1 | adam | 2 (1 dressed) | {rec['iterations'] / 2.0:.2f} (0.00) |"
+    )
+    # None dressed: no means at all, not zeros.
+    none = summarise([early])["user1|adam"]
+    assert "| user1 | adam | 1 (0 dressed) | - | - | - |" in table_ii({"user1|adam": none})
 
 
 def test_the_summary_lists_users_in_natural_order(records: list[dict[str, Any]]) -> None:

@@ -260,6 +260,8 @@ def _ms(values: Sequence[float]) -> tuple[float, float]:
 
 
 def _fmt(ms: tuple[float, float], digits: int = 2) -> str:
+    if math.isnan(ms[0]):
+        return "-"
     return f"{ms[0]:.{digits}f} ({ms[1]:.{digits}f})"
 
 
@@ -271,14 +273,19 @@ def summarise(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     out: dict[str, dict[str, Any]] = {}
     for key, rs in sorted(groups.items(), key=lambda kv: natural_key(kv[0])):
         arms = [a for r in rs for a in r["arms"] if _optimised(a)]
+        # A trial that ended before an arm was dressed (perception failed, no start in reach)
+        # has no iterations, energy or dressing time to average: counted as zeros, it would
+        # pull the Table II means down. It is counted under before_dressing instead.
+        dressed = [r for r in rs if r["arms"]]
         out[key] = {
             "user": rs[0]["user"],
             "optimiser": rs[0]["optimiser"],
             "trials": len(rs),
-            "iterations": _ms([r["iterations"] / 2.0 for r in rs]),
-            "time": _ms([r["wall_time"] for r in rs]),
-            "sim_time": _ms([r["sim_time"] for r in rs]),
-            "energy": _ms([r["energy"] for r in rs]),
+            "dressed": len(dressed),
+            "iterations": _ms([r["iterations"] / 2.0 for r in dressed]),
+            "time": _ms([r["wall_time"] for r in dressed]),
+            "sim_time": _ms([r["sim_time"] for r in dressed]),
+            "energy": _ms([r["energy"] for r in dressed]),
             "success": sum(bool(r["success"]) for r in rs),
             "right_on": sum(
                 bool(a["jacket_on"].get("on"))
@@ -320,6 +327,11 @@ def _sustained(records: Sequence[dict[str, Any]]) -> float:
     return max((r[key] for r in records if key in r), default=math.nan)
 
 
+def _fmt_trials(s: dict[str, Any]) -> str:
+    n, dressed = s["trials"], s["dressed"]
+    return str(n) if dressed == n else f"{n} ({dressed} dressed)"
+
+
 def _fmt_force(v: float) -> str:
     return "-" if math.isnan(v) else f"{v:.1f}"
 
@@ -351,7 +363,7 @@ def table_ii(summary: dict[str, dict[str, Any]]) -> str:
             before = "before dressing: " + ", ".join(f"{k} {v}" for k, v in sorted(early.items()))
             terms = f"{terms}; {before}" if terms else before
         lines.append(
-            f"| {s['user']} | {s['optimiser']} | {s['trials']} | {_fmt(s['iterations'])} "
+            f"| {s['user']} | {s['optimiser']} | {_fmt_trials(s)} | {_fmt(s['iterations'])} "
             f"| {_fmt(s['time'], 1)} | {_fmt(s['energy'])} | {p[0]} | {p[1]} | {p[2]} "
             f"| {s['right_on']}, {s['left_on']}, {s['success']} of {s['trials']} "
             f"| {s['converged_arms']}/{s['arms']} "
@@ -401,7 +413,8 @@ def write_summary(records: Sequence[dict[str, Any]], out: Path, title: str) -> s
     write_text_atomic(
         out / table_file,
         f"# {title}\n\nOurs (simulation) beside Gao et al. (IROS 2016, real Baxter). Mean (std) "
-        "over trials. Iterations are per arm; time is our wall time for both arms.\n\n" + table,
+        "over the trials that reached dressing (the trials column says how many, when not all "
+        "did). Iterations are per arm; time is our wall time for both arms.\n\n" + table,
     )
     # A group with no optimised arm has NaN means: null in the file.
     write_json_atomic(out / summary_file, finite_or_null(summary))
