@@ -198,7 +198,7 @@ def perceive(
             for point in (start, start - below):
                 if float(np.linalg.norm(point - mounts[side])) > reach:
                     return False
-            pose = solve_arm_pose({side: mean + offset}, model=robot_model, iterations=200)
+            pose = solve_arm_pose({side: start}, model=robot_model, iterations=200)
             return pose.position_error < 0.01
 
         blocked: str | None = None

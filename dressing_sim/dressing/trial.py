@@ -79,7 +79,7 @@ class TrialConfig:
     approach_rise: float = 0.0
     """How far below the start the approach comes in before it rises straight up to the
     start (m); 0-0.2, 0 (a straight approach) by default. An option under study: see
-    docs/physics.md, "Where the armhole is lost"."""
+    docs/physics.md, "An approach that rises to the start"."""
     settle: float = 1.0
     """Time the person takes to move the hand to the start before the robot comes (s)."""
     motion: MotionConfig = field(default_factory=MotionConfig)
