@@ -1,0 +1,213 @@
+"""Does the held armhole rest where the robot aims it, or swing? The right arm, after the approach.
+
+    .venv/bin/python experiments/armhole_swing.py [--users user1 ...] [--seeds 0 1 2 3 4]
+        [--jacket default] [--perception vision] [--approach 0.1] [--approach-rise 0]
+        [--hold 4] [--jobs 2] [--against RUN]
+
+For each trial, perception and the right arm's approach run exactly as in a trial
+(``dressing_sim.dressing.trial.approach``, the tare included), so ``at_tare`` is the trial
+record's ``armhole_start.to_aim``: the armhole centre minus the aim, along the approach (m;
+negative when short of it, on the robot's side). Then, instead of Algorithm 1, the gripper
+holds still for ``--hold`` seconds while ``to_aim`` is read every control tick. Printed per
+trial: ``at_tare``; ``rest``, its mean over the hold (where the armhole rests); ``swing``, half
+its range over the hold's first and last ``SWING_WINDOW`` seconds; the swing's period (from
+crossings of the mean); and the contacts the cloth has at the tare. With ``--against RUN``
+(a Table II run with the same settings) each line also says whether that armhole ended on, and
+the medians of ``at_tare``, ``rest`` and ``at_tare - rest`` (the swing's share) are printed for
+the armholes that ended on and off. docs/physics.md quotes these ("Where the armhole is lost").
+This is a measurement of the simulator: nothing in a trial reads it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+import dressing_sim  # noqa: F401  (sets MUJOCO_GL for headless rendering before mujoco loads)
+
+SWING_WINDOW = 1.5
+"""Seconds over which the swing's half range is taken, at the hold's start and end: longer than
+one period of the held jacket's swing (about 1.3 s)."""
+
+
+class Swing(NamedTuple):
+    rest: float
+    """Mean of the series (m)."""
+    early: float
+    """Half the range over the first window (m)."""
+    late: float
+    """Half the range over the last window (m)."""
+    period: float
+    """Mean time between every second crossing of the mean (s); NaN with fewer than 3."""
+
+
+def swing(series: np.ndarray, rate: float, window: float = SWING_WINDOW) -> Swing:
+    """Rest, swing and period of a series sampled at ``rate`` (Hz)."""
+    x = np.asarray(series, dtype=float)
+    n = max(1, min(len(x), round(window * rate)))
+    z = x - x.mean()
+    crossings = np.flatnonzero(np.sign(z[1:]) != np.sign(z[:-1]))
+    period = 2.0 * float(np.diff(crossings).mean()) / rate if len(crossings) >= 3 else math.nan
+    return Swing(
+        rest=float(x.mean()),
+        early=float(np.ptp(x[:n])) / 2.0,
+        late=float(np.ptp(x[-n:])) / 2.0,
+        period=period,
+    )
+
+
+class Held(NamedTuple):
+    """One trial's right armhole after the approach."""
+
+    user: str
+    seed: int
+    at_tare: float
+    swing: Swing
+    contacts: int
+
+
+def hold_after_approach(user: str, seed: int, config: object, hold: float) -> Held:
+    """Perceive, approach as a trial does, then hold still for ``hold`` s reading ``to_aim``."""
+    from dressing_sim.dressing.perceive import perceive
+    from dressing_sim.dressing.person import PersonFollower
+    from dressing_sim.dressing.trial import (
+        TrialConfig,
+        approach,
+        armhole_at_start,
+        grip_offset,
+        make_rig,
+    )
+    from dressing_sim.scene.compose import SceneOptions, build_scene
+    from dressing_sim.users import builtin_user
+
+    assert isinstance(config, TrialConfig)
+    profile = builtin_user(user)
+    scene = build_scene(profile.body, SceneOptions(jacket=config.jacket))
+    offset = grip_offset(scene)
+    person = PersonFollower(profile, offset)
+    plan = perceive(scene, profile, config, offset).plans["right"]
+    rig = make_rig(scene, person, config)
+    rig.set_active("right")
+    w0 = plan.initial_path
+    approach(rig, person, "right", plan.start_pose, w0, config)
+    d = scene.data
+    contacts = int(np.any(np.asarray(d.contact.flex)[: d.ncon] >= 0, axis=1).sum())
+    series = [armhole_at_start(scene, "right", w0)["to_aim"]]
+    for _ in range(round(hold * config.motion.control_rate)):
+        rig.tick()
+        series.append(armhole_at_start(scene, "right", w0)["to_aim"])
+    return Held(
+        user=user,
+        seed=seed,
+        at_tare=series[0],
+        swing=swing(np.array(series), config.motion.control_rate),
+        contacts=contacts,
+    )
+
+
+def _job(args: tuple[str, int, dict[str, object], float]) -> Held:
+    from dressing_sim.dressing.trial import TrialConfig
+
+    user, seed, fields, hold = args
+    return hold_after_approach(user, seed, TrialConfig(seed=seed, **fields), hold)
+
+
+def ended_on(run: Path) -> dict[tuple[str, int], bool]:
+    """Whether each trial's right armhole ended on, by (user, seed), from a run's records."""
+    from dressing_sim.dressing.experiment import read_run
+
+    out = {}
+    for record in read_run(run):
+        for arm in record["arms"]:
+            if arm["side"] == "right" and arm.get("optimised", True):
+                out[(str(record["user"]), int(record["seed"]))] = bool(arm["jacket_on"]["on"])
+    return out
+
+
+def _cm(x: float) -> str:
+    return "-" if math.isnan(x) else f"{100 * x:+.1f}"
+
+
+def report(held: list[Held], on: dict[tuple[str, int], bool] | None) -> str:
+    lines = [
+        "| user | seed | at tare (cm) | rest (cm) | swing, start / end (cm) | period (s) "
+        "| cloth contacts | ended on |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for h in held:
+        s = h.swing
+        key = (h.user, h.seed)
+        got = "-" if on is None or key not in on else ("yes" if on[key] else "no")
+        lines.append(
+            f"| {h.user} | {h.seed} | {_cm(h.at_tare)} | {_cm(s.rest)} "
+            f"| {100 * s.early:.1f} / {100 * s.late:.1f} | {s.period:.2f} | {h.contacts} | {got} |"
+        )
+    if on is not None:
+        lines.append("")
+        lines.append("medians (cm)         at tare   rest   at tare - rest")
+        for label, want in (("ended on", True), ("ended off", False)):
+            group = [h for h in held if on.get((h.user, h.seed)) is want]
+            if not group:
+                continue
+            cols = [
+                statistics.median(v)
+                for v in (
+                    [h.at_tare for h in group],
+                    [h.swing.rest for h in group],
+                    [h.at_tare - h.swing.rest for h in group],
+                )
+            ]
+            lines.append(
+                f"  {label:10s} ({len(group):2d})   " + "  ".join(f"{100 * c:+6.1f}" for c in cols)
+            )
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    from dressing_sim.dressing.trial import TrialConfig
+    from dressing_sim.errors import ConfigError, DressingSimError
+
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--users", nargs="+", default=[f"user{i}" for i in range(1, 7)])
+    p.add_argument("--seeds", nargs="+", type=int, default=list(range(5)))
+    p.add_argument("--jacket", default="default")
+    p.add_argument("--perception", default="vision")
+    p.add_argument("--approach", type=float, default=0.10)
+    p.add_argument("--approach-rise", type=float, default=0.0)
+    p.add_argument("--hold", type=float, default=4.0, help="seconds held still (default 4)")
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    p.add_argument("--against", type=Path, help="a Table II run with the same settings")
+    args = p.parse_args(argv)
+    fields: dict[str, object] = {
+        "jacket": args.jacket,
+        "perception": args.perception,
+        "approach": args.approach,
+        "approach_rise": args.approach_rise,
+    }
+    try:
+        TrialConfig(**fields)
+        from dressing_sim.users import builtin_user
+
+        for user in args.users:
+            builtin_user(user)
+        if not args.hold > 0.0 or not math.isfinite(args.hold):
+            raise ConfigError("hold", f"must be a finite number above 0 s; got {args.hold}")
+        on = ended_on(args.against) if args.against is not None else None
+    except DressingSimError as err:
+        p.exit(2, f"error: {err}\n")
+    jobs = [(u, s, fields, float(args.hold)) for u in args.users for s in args.seeds]
+    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        held = list(pool.map(_job, jobs))
+    print(report(held, on))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
