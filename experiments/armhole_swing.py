@@ -14,8 +14,9 @@ its range over the hold's first and last ``SWING_WINDOW`` seconds; the swing's p
 crossings of the mean); and the contacts the cloth has at the tare. With ``--against RUN``
 (a Table II run with the same settings) each line also says whether that armhole ended on, and
 the medians of ``at_tare``, ``rest`` and ``at_tare - rest`` (the swing's share) are printed for
-the armholes that ended on and off. docs/physics.md quotes these ("Where the armhole is lost").
-This is a measurement of the simulator: nothing in a trial reads it.
+the armholes that ended on and off. A trial that ends before the approach (perception failed,
+no start in reach) gets a line saying so. docs/physics.md quotes these figures ("Where the
+armhole is lost"). This is a measurement of the simulator: nothing in a trial reads it.
 """
 
 from __future__ import annotations
@@ -26,11 +27,23 @@ import os
 import statistics
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
-import dressing_sim  # noqa: F401  (sets MUJOCO_GL for headless rendering before mujoco loads)
+from dressing_sim.dressing.experiment import read_run
+from dressing_sim.dressing.perceive import perceive
+from dressing_sim.dressing.person import PersonFollower
+from dressing_sim.dressing.trial import (
+    TrialConfig,
+    approach,
+    armhole_at_start,
+    grip_offset,
+    make_rig,
+)
+from dressing_sim.errors import ConfigError, DressingSimError, ProbeAborted
+from dressing_sim.scene.compose import SceneOptions, build_scene
+from dressing_sim.users import builtin_user
 
 SWING_WINDOW = 1.5
 """Seconds over which the swing's half range is taken, at the hold's start and end: longer than
@@ -73,21 +86,16 @@ class Held(NamedTuple):
     contacts: int
 
 
-def hold_after_approach(user: str, seed: int, config: object, hold: float) -> Held:
-    """Perceive, approach as a trial does, then hold still for ``hold`` s reading ``to_aim``."""
-    from dressing_sim.dressing.perceive import perceive
-    from dressing_sim.dressing.person import PersonFollower
-    from dressing_sim.dressing.trial import (
-        TrialConfig,
-        approach,
-        armhole_at_start,
-        grip_offset,
-        make_rig,
-    )
-    from dressing_sim.scene.compose import SceneOptions, build_scene
-    from dressing_sim.users import builtin_user
+class Ended(NamedTuple):
+    """A trial that ended before the right arm's approach (perception failed, no start)."""
 
-    assert isinstance(config, TrialConfig)
+    user: str
+    seed: int
+    reason: str
+
+
+def hold_after_approach(user: str, config: TrialConfig, hold: float) -> Held:
+    """Perceive, approach as a trial does, then hold still for ``hold`` s reading ``to_aim``."""
     profile = builtin_user(user)
     scene = build_scene(profile.body, SceneOptions(jacket=config.jacket))
     offset = grip_offset(scene)
@@ -105,24 +113,23 @@ def hold_after_approach(user: str, seed: int, config: object, hold: float) -> He
         series.append(armhole_at_start(scene, "right", w0)["to_aim"])
     return Held(
         user=user,
-        seed=seed,
+        seed=config.seed,
         at_tare=series[0],
         swing=swing(np.array(series), config.motion.control_rate),
         contacts=contacts,
     )
 
 
-def _job(args: tuple[str, int, dict[str, object], float]) -> Held:
-    from dressing_sim.dressing.trial import TrialConfig
-
+def _job(args: tuple[str, int, dict[str, Any], float]) -> Held | Ended:
     user, seed, fields, hold = args
-    return hold_after_approach(user, seed, TrialConfig(seed=seed, **fields), hold)
+    try:
+        return hold_after_approach(user, TrialConfig(seed=seed, **fields), hold)
+    except ProbeAborted as err:  # as a trial would record it, and the others go on
+        return Ended(user, seed, err.reason)
 
 
 def ended_on(run: Path) -> dict[tuple[str, int], bool]:
     """Whether each trial's right armhole ended on, by (user, seed), from a run's records."""
-    from dressing_sim.dressing.experiment import read_run
-
     out = {}
     for record in read_run(run):
         for arm in record["arms"]:
@@ -135,13 +142,16 @@ def _cm(x: float) -> str:
     return "-" if math.isnan(x) else f"{100 * x:+.1f}"
 
 
-def report(held: list[Held], on: dict[tuple[str, int], bool] | None) -> str:
+def report(rows: list[Held | Ended], on: dict[tuple[str, int], bool] | None) -> str:
     lines = [
         "| user | seed | at tare (cm) | rest (cm) | swing, start / end (cm) | period (s) "
         "| cloth contacts | ended on |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    for h in held:
+    for h in rows:
+        if isinstance(h, Ended):
+            lines.append(f"| {h.user} | {h.seed} | ended before the approach: {h.reason} |")
+            continue
         s = h.swing
         key = (h.user, h.seed)
         got = "-" if on is None or key not in on else ("yes" if on[key] else "no")
@@ -149,6 +159,7 @@ def report(held: list[Held], on: dict[tuple[str, int], bool] | None) -> str:
             f"| {h.user} | {h.seed} | {_cm(h.at_tare)} | {_cm(s.rest)} "
             f"| {100 * s.early:.1f} / {100 * s.late:.1f} | {s.period:.2f} | {h.contacts} | {got} |"
         )
+    held = [h for h in rows if isinstance(h, Held)]
     if on is not None:
         lines.append("")
         lines.append("medians (cm)         at tare   rest   at tare - rest")
@@ -171,9 +182,6 @@ def report(held: list[Held], on: dict[tuple[str, int], bool] | None) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from dressing_sim.dressing.trial import TrialConfig
-    from dressing_sim.errors import ConfigError, DressingSimError
-
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--users", nargs="+", default=[f"user{i}" for i in range(1, 7)])
     p.add_argument("--seeds", nargs="+", type=int, default=list(range(5)))
@@ -185,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     p.add_argument("--against", type=Path, help="a Table II run with the same settings")
     args = p.parse_args(argv)
-    fields: dict[str, object] = {
+    fields: dict[str, Any] = {
         "jacket": args.jacket,
         "perception": args.perception,
         "approach": args.approach,
@@ -193,8 +201,6 @@ def main(argv: list[str] | None = None) -> int:
     }
     try:
         TrialConfig(**fields)
-        from dressing_sim.users import builtin_user
-
         for user in args.users:
             builtin_user(user)
         if not args.hold > 0.0 or not math.isfinite(args.hold):
@@ -204,8 +210,8 @@ def main(argv: list[str] | None = None) -> int:
         p.exit(2, f"error: {err}\n")
     jobs = [(u, s, fields, float(args.hold)) for u in args.users for s in args.seeds]
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        held = list(pool.map(_job, jobs))
-    print(report(held, on))
+        rows = list(pool.map(_job, jobs))
+    print(report(rows, on))
     return 0
 
 

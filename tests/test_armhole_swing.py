@@ -37,9 +37,15 @@ def test_the_hold_starts_where_the_trial_measured_the_armhole(sw: ModuleType) ->
     # Same perception and approach as a trial, so the first reading is the record's to_aim.
     config = TrialConfig(jacket="coarse", perception="truth", t_max=1)
     record = run_trial(builtin_user("user1"), config)
-    held = sw.hold_after_approach("user1", 0, config, 0.3)
+    held = sw.hold_after_approach("user1", config, 0.3)
     assert held.at_tare == record["arms"][0]["armhole_start"]["to_aim"]
     assert held.contacts >= 0 and math.isfinite(held.swing.rest)
+
+
+def test_a_trial_without_a_start_is_reported_not_raised(sw: ModuleType) -> None:
+    # No start of user5's is inside the reach with a 0.3 m approach (as in test_dressing).
+    fields = {"jacket": "coarse", "perception": "truth", "approach": 0.3}
+    assert sw._job(("user5", 0, fields, 0.1)) == sw.Ended("user5", 0, "unreachable")
 
 
 def test_report_medians_split_by_whether_the_armhole_ended_on(sw: ModuleType) -> None:
@@ -47,8 +53,10 @@ def test_report_medians_split_by_whether_the_armhole_ended_on(sw: ModuleType) ->
         return sw.Held(user, 0, at_tare, sw.Swing(rest, 0.01, 0.008, 1.3), 0)
 
     rows = [held("user1", 0.01, 0.0), held("user2", -0.03, -0.01), held("user3", -0.05, -0.02)]
+    rows.append(sw.Ended("user4", 0, "perception_failed"))
     on = {("user1", 0): True, ("user2", 0): False, ("user3", 0): False}
     text = sw.report(rows, on)
+    assert "| user4 | 0 | ended before the approach: perception_failed |" in text
     assert "| user2 | 0 | -3.0 | -1.0 | 1.0 / 0.8 | 1.30 | 0 | no |" in text
     assert "ended on   ( 1)     +1.0    +0.0    +1.0" in text
     assert "ended off  ( 2)     -4.0    -1.5    -2.5" in text
