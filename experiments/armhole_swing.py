@@ -14,9 +14,10 @@ its range over the hold's first and last ``SWING_WINDOW`` seconds; the swing's p
 crossings of the mean); and the contacts the cloth has at the tare. With ``--against RUN``
 (a Table II run with the same settings) each line also says whether that armhole ended on, and
 the medians of ``at_tare``, ``rest`` and ``at_tare - rest`` (the swing's share) are printed for
-the armholes that ended on and off. A trial that ends before the approach (perception failed,
-no start in reach) gets a line saying so. docs/physics.md quotes these figures ("Where the
-armhole is lost"). This is a measurement of the simulator: nothing in a trial reads it.
+the armholes that ended on and off. A trial that ends before the hold (perception failed, no
+start in reach, or an abort) gets a line saying so. docs/physics.md quotes these figures
+("Where the armhole is lost"). This is a measurement of the simulator: nothing in a trial
+reads it.
 """
 
 from __future__ import annotations
@@ -51,6 +52,8 @@ one period of the held jacket's swing (about 1.3 s)."""
 
 
 class Swing(NamedTuple):
+    """Where a series rests and how far it swings about that."""
+
     rest: float
     """Mean of the series (m)."""
     early: float
@@ -87,7 +90,7 @@ class Held(NamedTuple):
 
 
 class Ended(NamedTuple):
-    """A trial that ended before the right arm's approach (perception failed, no start)."""
+    """A trial that ended before the hold (perception failed, no start, an abort on the way)."""
 
     user: str
     seed: int
@@ -150,7 +153,7 @@ def report(rows: list[Held | Ended], on: dict[tuple[str, int], bool] | None) -> 
     ]
     for h in rows:
         if isinstance(h, Ended):
-            lines.append(f"| {h.user} | {h.seed} | ended before the approach: {h.reason} |")
+            lines.append(f"| {h.user} | {h.seed} | ended before the hold: {h.reason} |")
             continue
         s = h.swing
         key = (h.user, h.seed)

@@ -56,7 +56,7 @@ def test_report_medians_split_by_whether_the_armhole_ended_on(sw: ModuleType) ->
     rows.append(sw.Ended("user4", 0, "perception_failed"))
     on = {("user1", 0): True, ("user2", 0): False, ("user3", 0): False}
     text = sw.report(rows, on)
-    assert "| user4 | 0 | ended before the approach: perception_failed |" in text
+    assert "| user4 | 0 | ended before the hold: perception_failed |" in text
     assert "| user2 | 0 | -3.0 | -1.0 | 1.0 / 0.8 | 1.30 | 0 | no |" in text
     assert "ended on   ( 1)     +1.0    +0.0    +1.0" in text
     assert "ended off  ( 2)     -4.0    -1.5    -2.5" in text
