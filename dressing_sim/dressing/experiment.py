@@ -305,8 +305,7 @@ def summarise(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             "peak_person_force": max(r["peak_person_force"] for r in rs),
             "peak_person_force_sustained": _sustained(rs),
             "terminations": _counts(a["termination"] for r in rs for a in r["arms"]),
-            # Trials that ended before an arm was dressed (perception failed, no reachable
-            # start) have no arms to count above.
+            # The trials left out of `dressed`, which have no arms to count above.
             "before_dressing": _counts(r["termination"] for r in rs if not r["arms"]),
         }
     return out

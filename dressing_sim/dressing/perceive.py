@@ -167,7 +167,7 @@ def perceive(
     # optimiser moves waypoints from there, so a start is kept that far inside the reach the
     # motion checks; the rise is straight down, so the point it begins at is checked exactly.
     reach = MAX_REACH - float(config.approach)
-    below = np.array([0.0, 0.0, float(config.approach_rise)])
+    below = config.rise()
     plans: dict[str, ArmPlan] = {}
     summary: dict[str, Any] = {"mode": config.perception}
     spaces: dict[str, MovementSpace] = {}

@@ -140,6 +140,11 @@ class TrialConfig:
                 f"got {self.force.threshold:g} N",
             )
 
+    def rise(self) -> np.ndarray:
+        """The approach's last leg as a vector (m): straight up, ``approach_rise`` long. The
+        start rule (``perceive``) checks the point it begins at, the start minus this."""
+        return np.array([0.0, 0.0, self.approach_rise])
+
     def force_config(self) -> ForceConfig:
         f = self.force
         return ForceConfig(
@@ -683,7 +688,7 @@ def approach(
         rig.square_to(w0[1], w0[2])
     rig.hold(config.settle)
     a = approach_direction(w0)
-    below = np.array([0.0, 0.0, config.approach_rise])
+    below = config.rise()
     rig.move_line(w0[0] - config.approach * a - below, watch=False)
     if config.approach_rise > 0.0:
         rig.move_line(w0[0] - below, watch=False)
