@@ -743,6 +743,11 @@ class Calibrate:
     """Offset directions (robot frame): down, up, back, out."""
     jacket: str = "coarse"
     """Jacket resolution: default or coarse."""
+    approach: float = 0.10
+    """How far beyond the hand the armhole starts its approach (m); 0.02-0.3."""
+    approach_rise: float = 0.0
+    """How far below the start the approach comes in before rising straight up to it (m);
+    0-0.2."""
     out: Path = Path("results/calibration")
     """Output folder."""
 
@@ -758,7 +763,15 @@ class Calibrate:
                 raise ConfigError("offsets", f"must be finite offsets in [0, 0.3] m, got {o}")
         profile = _profile(self.user, None)
         print(
-            write_calibration(profile, self.offsets, self.directions, self.out, jacket=self.jacket),
+            write_calibration(
+                profile,
+                self.offsets,
+                self.directions,
+                self.out,
+                jacket=self.jacket,
+                approach=self.approach,
+                approach_rise=self.approach_rise,
+            ),
             end="",
         )
         return 0

@@ -279,6 +279,8 @@ def test_snapshot_size_limit_is_the_scene_framebuffer() -> None:
         (["perceive", "--jacket", "fine"], "jacket"),
         (["calibrate", "--jacket", "fine"], "jacket"),
         (["calibrate", "--directions", "sideways"], "directions"),
+        (["calibrate", "--approach", "0.5"], "approach"),
+        (["calibrate", "--approach-rise", "-0.1"], "approach_rise"),
         (["dress", "--trials", "0", "--rerun", "save", "{rec}"], "trials"),
         (["dress", "--jobs", "2", "--rerun", "save", "{rec}"], "rerun"),
         (["experiment", "--users", "user1", "--jobs", "-1", "--rerun", "save", "{rec}"], "jobs"),
@@ -331,9 +333,10 @@ def test_calibrate_writes_its_config_and_says_only_what_it_wrote(
     monkeypatch.setattr(calibrate, "calibration_curve", curve)
     out = tmp_path / "c"
     args = ["calibrate", "--offsets", "0", "0.02", "--directions", "down", "--out", str(out)]
-    assert main(args) == 0
+    assert main([*args, "--approach", "0.05"]) == 0
     config = json.loads((out / "config.json").read_text())
     assert config["offsets"] == [0.0, 0.02] and config["directions"] == ["down"]
+    assert (config["trial"]["approach"], config["trial"]["approach_rise"]) == (0.05, 0.0)
     assert config["jacket"] == "coarse" and config["user"]["user"]["name"] == "user1"
     assert "numpy" in config["versions"] and config["command"].startswith("dressing-sim")
     wrote = capsys.readouterr().out.strip().splitlines()[-1]

@@ -28,6 +28,8 @@ def write_calibration(
     out: Path,
     *,
     jacket: str = "coarse",
+    approach: float = 0.10,
+    approach_rise: float = 0.0,
 ) -> str:
     """Run :func:`calibration_curve` per direction; write calibration.json and .png.
 
@@ -46,7 +48,10 @@ def write_calibration(
             raise InvalidName("directions", name, DIRECTIONS)
     if not offsets:
         raise ConfigError("offsets", "give at least one offset")
-    config = TrialConfig(jacket=jacket, perception="truth")  # checks jacket
+    # Checks jacket, approach and approach_rise under the flags' names.
+    config = TrialConfig(
+        jacket=jacket, perception="truth", approach=approach, approach_rise=approach_rise
+    )
     out = ensure_dir(out)
     payload = {
         "user": profile.to_dict(),
