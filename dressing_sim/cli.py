@@ -459,7 +459,7 @@ class TrialArgs:
     abort: float = 35.0
     """Safety abort tier (N): a windowed wrist force or a force on the person above it stops
     the motion; below 65 (the lowest ISO limit)."""
-    approach: float = 0.10
+    approach: float = 0.05
     """How far beyond the hand the armhole starts its approach (m); 0.02-0.3."""
     approach_rise: float = 0.0
     """How far below the start the approach comes in before rising straight up to it (m);
@@ -743,7 +743,7 @@ class Calibrate:
     """Offset directions (robot frame): down, up, back, out."""
     jacket: str = "coarse"
     """Jacket resolution: default or coarse."""
-    approach: float = 0.10
+    approach: float = 0.05
     """How far beyond the hand the armhole starts its approach (m); 0.02-0.3."""
     approach_rise: float = 0.0
     """How far below the start the approach comes in before rising straight up to it (m);

@@ -117,6 +117,10 @@ class Baseline:
             raise _bad(path, f"cannot read the baseline's definition ({err!r})") from None
 
 
+#: The approach the goldens were made with (m), kept when the trial default moved to 0.05 m:
+#: the goldens of every machine folder stay valid, and only this host's could be made again.
+BASELINE_APPROACH = 0.10
+
 BASELINES: tuple[Baseline, ...] = (
     Baseline(user="user1", optimiser="adam"),
     Baseline(user="user4", optimiser="adam"),
@@ -136,10 +140,11 @@ BASELINE_NAMES: tuple[str, ...] = tuple(b.name for b in BASELINES)
 
 
 def baseline_config(b: Baseline) -> TrialConfig:
-    """The trial configuration of a baseline (coarse jacket)."""
+    """The trial configuration of a baseline (coarse jacket, the approach of BASELINE_APPROACH)."""
     return TrialConfig(
         optimiser=b.optimiser,
         jacket="coarse",
+        approach=BASELINE_APPROACH,
         perception=b.perception,
         t_max=T_MAX,
         seed=b.seed,

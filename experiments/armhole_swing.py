@@ -1,7 +1,7 @@
 """Does the held armhole rest where the robot aims it, or swing? The right arm, after the approach.
 
     .venv/bin/python experiments/armhole_swing.py [--users user1 ...] [--seeds 0 1 2 3 4]
-        [--jacket default] [--perception vision] [--approach 0.1] [--approach-rise 0]
+        [--jacket default] [--perception vision] [--approach 0.05] [--approach-rise 0]
         [--hold 4] [--jobs 2] [--against RUN]
 
 For each trial, perception and the right arm's approach run exactly as in a trial
@@ -190,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seeds", nargs="+", type=int, default=list(range(5)))
     p.add_argument("--jacket", default="default")
     p.add_argument("--perception", default="vision")
-    p.add_argument("--approach", type=float, default=0.10)
+    p.add_argument("--approach", type=float, default=0.05)
     p.add_argument("--approach-rise", type=float, default=0.0)
     p.add_argument("--hold", type=float, default=4.0, help="seconds held still (default 4)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)

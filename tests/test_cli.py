@@ -416,3 +416,17 @@ def test_a_recording_folder_is_checked_first_and_created_when_the_recording_open
     assert main(args) == 0
     assert rrd.stat().st_size > 0
     assert f"recorded 1 pairs x 1 methods to {rrd}" in capsys.readouterr().out
+
+
+def test_the_cli_defaults_are_the_trial_configs() -> None:
+    # The flags repeat TrialConfig's defaults (tyro needs them literal); a default changed
+    # in one place only would make the CLI run something other than the library.
+    from dressing_sim.cli import Calibrate, TrialArgs
+    from dressing_sim.dressing.trial import TrialConfig
+
+    assert TrialArgs().config() == TrialConfig()
+    calibrate = Calibrate()
+    assert (calibrate.approach, calibrate.approach_rise) == (
+        TrialConfig().approach,
+        TrialConfig().approach_rise,
+    )

@@ -28,7 +28,7 @@ def write_calibration(
     out: Path,
     *,
     jacket: str = "coarse",
-    approach: float = 0.10,
+    approach: float = 0.05,
     approach_rise: float = 0.0,
 ) -> str:
     """Run :func:`calibration_curve` per direction; write calibration.json and .png.

@@ -74,7 +74,7 @@ class TrialConfig:
     (the simulator's landmarks; an ablation)."""
     sensor_noise: float = NOISE_LEVEL
     """Per-axis wrist sensor noise (N); 0 turns it off."""
-    approach: float = 0.10
+    approach: float = 0.05
     """How far beyond the hand the armhole starts its approach (m); 0.02-0.3."""
     approach_rise: float = 0.0
     """How far below the start the approach comes in before it rises straight up to the
