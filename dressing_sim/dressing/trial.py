@@ -75,7 +75,9 @@ class TrialConfig:
     sensor_noise: float = NOISE_LEVEL
     """Per-axis wrist sensor noise (N); 0 turns it off."""
     approach: float = 0.05
-    """How far beyond the hand the armhole starts its approach (m); 0.02-0.3."""
+    """How far beyond the hand the armhole starts its approach (m); 0.02-0.3. 0.10 until
+    2026-12-18; the shorter one puts more armholes on (docs/physics.md, "A shorter
+    approach")."""
     approach_rise: float = 0.0
     """How far below the start the approach comes in before it rises straight up to the
     start (m); 0-0.2, 0 (a straight approach) by default. An option under study: see
