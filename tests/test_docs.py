@@ -67,13 +67,19 @@ def test_table2_lists_each_builtin_user_once() -> None:
         physics.split("\n## Table II with the default jacket\n", 1)[1].split("\n## ", 1)[0]
     )
     assert len(default) == 1, "Table II with the default jacket: the paper's test"
+    approach05 = _table2s(
+        physics.split("\n### The 0.05 m approach as the default (2026-12-18)\n", 1)[1].split(
+            "\n## ", 1
+        )[0]
+    )
+    assert len(approach05) == 2, "the 0.05 m approach: the default jacket's, the coarse one's"
     readme = (ROOT / "README.md").read_text()
     summary = _table2s(readme.split("\n## Results in physics\n", 1)[1].split("\n## ", 1)[0])
-    assert summary == [default[0], full[2]], (
-        "the README's Table IIs are docs/physics.md's: the default jacket's, then the coarse "
-        "jacket's on the Intel Xeon"
+    assert summary == approach05, (
+        "the README's Table IIs are docs/physics.md's with the 0.05 m approach: the default "
+        "jacket's, then the coarse jacket's"
     )
-    for rows in [*full, *default]:
+    for rows in [*full, *default, *approach05]:
         assert [_cells(r)[0] for r in rows[2:]] == sorted(USER_NAMES)
 
 
