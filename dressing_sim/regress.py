@@ -118,7 +118,7 @@ class Baseline:
 
 
 #: The approach the goldens were made with (m), kept when the trial default moved to 0.05 m:
-#: the goldens of every machine folder stay valid, and only this host's could be made again.
+#: the goldens of every machine folder stay valid, and a host can remake only its own kind's.
 BASELINE_APPROACH = 0.10
 
 BASELINES: tuple[Baseline, ...] = (

@@ -333,10 +333,10 @@ def test_calibrate_writes_its_config_and_says_only_what_it_wrote(
     monkeypatch.setattr(calibrate, "calibration_curve", curve)
     out = tmp_path / "c"
     args = ["calibrate", "--offsets", "0", "0.02", "--directions", "down", "--out", str(out)]
-    assert main([*args, "--approach", "0.05"]) == 0
+    assert main([*args, "--approach", "0.08", "--approach-rise", "0.02"]) == 0
     config = json.loads((out / "config.json").read_text())
     assert config["offsets"] == [0.0, 0.02] and config["directions"] == ["down"]
-    assert (config["trial"]["approach"], config["trial"]["approach_rise"]) == (0.05, 0.0)
+    assert (config["trial"]["approach"], config["trial"]["approach_rise"]) == (0.08, 0.02)
     assert config["jacket"] == "coarse" and config["user"]["user"]["name"] == "user1"
     assert "numpy" in config["versions"] and config["command"].startswith("dressing-sim")
     wrote = capsys.readouterr().out.strip().splitlines()[-1]

@@ -28,8 +28,8 @@ def write_calibration(
     out: Path,
     *,
     jacket: str = "coarse",
-    approach: float = 0.05,
-    approach_rise: float = 0.0,
+    approach: float,
+    approach_rise: float,
 ) -> str:
     """Run :func:`calibration_curve` per direction; write calibration.json and .png.
 
