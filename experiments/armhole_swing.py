@@ -186,12 +186,13 @@ def report(rows: list[Held | Ended], on: dict[tuple[str, int], bool] | None) -> 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    trial = TrialConfig()  # the trial's defaults, so a moved default moves here too
     p.add_argument("--users", nargs="+", default=[f"user{i}" for i in range(1, 7)])
     p.add_argument("--seeds", nargs="+", type=int, default=list(range(5)))
-    p.add_argument("--jacket", default="default")
-    p.add_argument("--perception", default="vision")
-    p.add_argument("--approach", type=float, default=0.05)
-    p.add_argument("--approach-rise", type=float, default=0.0)
+    p.add_argument("--jacket", default=trial.jacket)
+    p.add_argument("--perception", default=trial.perception)
+    p.add_argument("--approach", type=float, default=trial.approach)
+    p.add_argument("--approach-rise", type=float, default=trial.approach_rise)
     p.add_argument("--hold", type=float, default=4.0, help="seconds held still (default 4)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     p.add_argument("--against", type=Path, help="a Table II run with the same settings")
