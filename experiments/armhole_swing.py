@@ -33,17 +33,13 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from dressing_sim.dressing.experiment import read_run
-from dressing_sim.dressing.perceive import perceive
-from dressing_sim.dressing.person import PersonFollower
 from dressing_sim.dressing.trial import (
     TrialConfig,
     approach,
     armhole_at_start,
-    grip_offset,
-    make_rig,
+    start_trial,
 )
 from dressing_sim.errors import ConfigError, DressingSimError, ProbeAborted
-from dressing_sim.scene.compose import SceneOptions, build_scene
 from dressing_sim.users import builtin_user
 
 SWING_WINDOW = 1.5
@@ -100,11 +96,9 @@ class Ended(NamedTuple):
 def hold_after_approach(user: str, config: TrialConfig, hold: float) -> Held:
     """Perceive, approach as a trial does, then hold still for ``hold`` s reading ``to_aim``."""
     profile = builtin_user(user)
-    scene = build_scene(profile.body, SceneOptions(jacket=config.jacket))
-    offset = grip_offset(scene)
-    person = PersonFollower(profile, offset)
-    plan = perceive(scene, profile, config, offset).plans["right"]
-    rig = make_rig(scene, person, config)
+    start = start_trial(profile, config)
+    scene, person, rig = start.scene, start.person, start.rig
+    plan = start.perception.plans["right"]
     rig.set_active("right")
     w0 = plan.initial_path
     approach(rig, person, "right", plan.start_pose, w0, config)

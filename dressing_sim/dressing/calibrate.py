@@ -27,19 +27,16 @@ from typing import Any
 
 import numpy as np
 
-from dressing_sim.dressing.person import PersonFollower
 from dressing_sim.dressing.probe import Snapshot
 from dressing_sim.dressing.rig import SafetyAbort
 from dressing_sim.dressing.trial import (
     TrialConfig,
     approach,
     below_arm,
-    grip_offset,
     jacket_on,
-    make_rig,
+    start_trial,
 )
 from dressing_sim.errors import ConfigError, ProbeAborted
-from dressing_sim.scene.compose import SceneOptions, build_scene
 from dressing_sim.users import UserProfile
 from dressing_sim.users.truth import ArmKinematics, ground_truth_path
 
@@ -84,19 +81,15 @@ def calibration_curve(
     """One row per offset (m): peak windowed |F|, peak tared |f|, peak person force (N), first
     detection, safety abort and jacket_on."""
     config = config or TrialConfig(jacket="coarse", perception="truth")
-    scene = build_scene(profile.body, SceneOptions(jacket=config.jacket))
-    offset = grip_offset(scene)
-    person = PersonFollower(profile, offset)
-    from dressing_sim.dressing.perceive import perceive
-
-    plan = perceive(scene, profile, config, offset).plans[side]
-    rig = make_rig(scene, person, config)
     if side == "left":
         raise ConfigError(
             "side",
             "only the right arm can be calibrated (the left needs the right dressed "
             "first); valid values are: right",
         )
+    start = start_trial(profile, config)
+    scene, offset, person, rig = start.scene, start.offset, start.person, start.rig
+    plan = start.perception.plans[side]
     rig.set_active(side)
     truth = ground_truth_path(
         profile, side, plan.start_pose, grip_offset=offset, kinematics=ArmKinematics(profile)
@@ -152,38 +145,4 @@ def calibration_curve(
     return rows
 
 
-def offset_trial(
-    profile: UserProfile,
-    offset: float,
-    config: TrialConfig | None = None,
-    *,
-    side: str = "right",
-) -> dict[str, Any]:
-    """Dress one arm by Algorithm 1 from a W0 whose elbow and shoulder waypoints are moved
-    ``offset`` (m) below the upper arm (a stand-in for a perception error); the arm's record
-    as in a trial (energies, detections, errors against the ground truth, jacket_on...)."""
-    from dataclasses import replace
-
-    from dressing_sim.dressing.perceive import perceive
-    from dressing_sim.dressing.trial import _dress_arm
-    from dressing_sim.record.sink import NullSink
-
-    config = config or TrialConfig(jacket="coarse", perception="truth")
-    scene = build_scene(profile.body, SceneOptions(jacket=config.jacket))
-    goff = grip_offset(scene)
-    person = PersonFollower(profile, goff)
-    plan = perceive(scene, profile, config, goff).plans[side]
-    truth = ground_truth_path(
-        profile, side, plan.start_pose, grip_offset=goff, kinematics=ArmKinematics(profile)
-    )
-    w0 = plan.initial_path.copy()
-    w0[1:] += float(offset) * _below_arm(truth)
-    plan = replace(plan, initial_path=w0)
-    rig = make_rig(scene, person, config)
-    rec = _dress_arm(rig, person, side, plan, truth, config, NullSink())
-    out = rec.to_dict()
-    out["timing"] = rig.timing.to_dict()
-    return out
-
-
-__all__ = ["calibration_curve", "offset_trial", "update_alignment"]
+__all__ = ["calibration_curve", "update_alignment"]

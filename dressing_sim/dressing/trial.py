@@ -21,7 +21,7 @@ import hashlib
 import json
 import time
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -44,6 +44,9 @@ from dressing_sim.sensing.safety import SafetyConfig
 from dressing_sim.synthetic.geometry import Polyline
 from dressing_sim.users import UserProfile
 from dressing_sim.users.truth import ArmKinematics, ground_truth_path
+
+if TYPE_CHECKING:
+    from dressing_sim.dressing.perceive import Perception
 
 PERCEPTION_MODES = ("vision", "truth")
 LEARNING_RATES = (1e-4, 0.2)
@@ -363,6 +366,40 @@ def make_rig(
     )
 
 
+@dataclass
+class TrialStart:
+    """What a trial starts from, before either arm moves."""
+
+    scene: DressingScene
+    offset: np.ndarray
+    """Gripper endpoint minus the armhole centre (m; :func:`grip_offset`)."""
+    person: PersonFollower
+    perception: Perception
+    rig: DressingRig
+
+
+def start_trial(
+    profile: UserProfile,
+    config: TrialConfig,
+    *,
+    sink: Sink | None = None,
+    scene: DressingScene | None = None,
+) -> TrialStart:
+    """Build the scene (or take ``scene``), perceive, and make the rig, as every trial does.
+
+    Raises :class:`~dressing_sim.errors.ProbeAborted` when perception fails or the robot cannot
+    take its hold pose; :func:`run_trial` records that as a failed trial.
+    """
+    from dressing_sim.dressing.perceive import perceive
+
+    scene = scene or build_scene(profile.body, SceneOptions(jacket=config.jacket))
+    offset = grip_offset(scene)
+    person = PersonFollower(profile, offset)
+    perception = perceive(scene, profile, config, offset, sink=sink)
+    rig = make_rig(scene, person, config, sink)
+    return TrialStart(scene, offset, person, perception, rig)
+
+
 def run_trial(
     profile: UserProfile,
     config: TrialConfig,
@@ -389,19 +426,19 @@ def run_trial(
     sink.log_text(
         f"trial {shown}: {profile.name}, {config.optimiser}, trial {trial} (seed {config.seed})"
     )
-    scene = scene or build_scene(profile.body, SceneOptions(jacket=config.jacket))
-    offset = grip_offset(scene)
-    kin = ArmKinematics(profile)
-    person = PersonFollower(profile, offset)
-
-    from dressing_sim.dressing.perceive import perceive
-
     try:
-        perception = perceive(scene, profile, config, offset, sink=sink)
-        rig = make_rig(scene, person, config, sink)
+        start = start_trial(profile, config, sink=sink, scene=scene)
     except ProbeAborted as err:
         # Nothing was dressed: the trial is recorded as failed and the experiment goes on.
         return _failed(profile, config, trial, err, time.perf_counter() - t0)
+    scene, offset, person, perception, rig = (
+        start.scene,
+        start.offset,
+        start.person,
+        start.perception,
+        start.rig,
+    )
+    kin = ArmKinematics(profile)
     plans: dict[str, ArmPlan] = perception.plans
     if config.w0_offset > 0.0:
         plans = {k: _perturbed(v, config.w0_offset) for k, v in plans.items()}
