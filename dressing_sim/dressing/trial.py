@@ -431,13 +431,8 @@ def run_trial(
     except ProbeAborted as err:
         # Nothing was dressed: the trial is recorded as failed and the experiment goes on.
         return _failed(profile, config, trial, err, time.perf_counter() - t0)
-    scene, offset, person, perception, rig = (
-        start.scene,
-        start.offset,
-        start.person,
-        start.perception,
-        start.rig,
-    )
+    scene, offset, person, rig = start.scene, start.offset, start.person, start.rig
+    perception = start.perception
     kin = ArmKinematics(profile)
     plans: dict[str, ArmPlan] = perception.plans
     if config.w0_offset > 0.0:
