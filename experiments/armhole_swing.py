@@ -11,13 +11,16 @@ negative when short of it, on the robot's side). Then, instead of Algorithm 1, t
 holds still for ``--hold`` seconds while ``to_aim`` is read every control tick. Printed per
 trial: ``at_tare``; ``rest``, its mean over the hold (where the armhole rests); ``swing``, half
 its range over the hold's first and last ``SWING_WINDOW`` seconds; the swing's period (from
-crossings of the mean); and the contacts the cloth has at the tare. With ``--against RUN``
-(a Table II run with the same settings) each line also says whether that armhole ended on, and
-the medians of ``at_tare``, ``rest`` and ``at_tare - rest`` (the swing's share) are printed for
-the armholes that ended on and off. A trial that ends before the hold (perception failed, no
-start in reach, or an abort) gets a line saying so. docs/physics.md quotes these figures
-("Where the armhole is lost"). This is a measurement of the simulator: nothing in a trial
-reads it.
+crossings of the mean); the contacts the cloth has at the tare; and which way the armhole faces
+at the tare (:func:`facing`): the angle of its loop's normal from the perceived upper arm's
+horizontal direction, which the jacket is squared to, and from +x, the flat jacket's normal in
+the grippers' fixed frame.
+With ``--against RUN`` (a Table II run with the same settings) each line also says whether that
+armhole ended on, and the medians of ``at_tare``, ``rest``, ``at_tare - rest`` (the swing's
+share) and the two angles are printed for the armholes that ended on and off. A trial that ends
+before the hold (perception failed, no start in reach, or an abort) gets a line saying so.
+docs/physics.md quotes these figures ("Where the armhole is lost"). This is a measurement of
+the simulator: nothing in a trial reads it.
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ from dressing_sim.dressing.trial import (
     start_trial,
 )
 from dressing_sim.errors import ConfigError, DressingSimError, ProbeAborted
+from dressing_sim.scene.jacket import vertex_positions
 from dressing_sim.users import builtin_user
 
 SWING_WINDOW = 1.5
@@ -75,6 +79,31 @@ def swing(series: np.ndarray, rate: float, window: float = SWING_WINDOW) -> Swin
     )
 
 
+class Facing(NamedTuple):
+    """Which way the armhole loop faces: angles of its plane's normal (deg, 0-90)."""
+
+    to_arm: float
+    """From the perceived upper arm's horizontal direction (W0's elbow -> shoulder), the
+    normal the jacket is squared to (``DressingRig.square_to``)."""
+    to_grip: float
+    """From +x, the normal of the flat jacket in the grippers' fixed frame."""
+
+
+def _angle(u: np.ndarray, v: np.ndarray) -> float:
+    """Angle between two lines (deg, 0-90): the sign of a plane's normal means nothing."""
+    c = abs(float(u @ v)) / max(float(np.linalg.norm(u) * np.linalg.norm(v)), 1e-12)
+    return math.degrees(math.acos(min(1.0, c)))
+
+
+def facing(loop: np.ndarray, w0: np.ndarray) -> Facing:
+    """The loop's best-fit plane normal against the squared normal and against +x."""
+    pts = np.asarray(loop, dtype=float)
+    normal = np.linalg.svd(pts - pts.mean(axis=0))[2][2]
+    arm = np.asarray(w0[2], dtype=float) - np.asarray(w0[1], dtype=float)
+    arm[2] = 0.0
+    return Facing(to_arm=_angle(normal, arm), to_grip=_angle(normal, np.array([1.0, 0.0, 0.0])))
+
+
 class Held(NamedTuple):
     """One trial's right armhole after the approach."""
 
@@ -83,6 +112,8 @@ class Held(NamedTuple):
     at_tare: float
     swing: Swing
     contacts: int
+    facing: Facing
+    """Which way the armhole faces at the tare."""
 
 
 class Ended(NamedTuple):
@@ -104,6 +135,8 @@ def hold_after_approach(user: str, config: TrialConfig, hold: float) -> Held:
     approach(rig, person, "right", plan.start_pose, w0, config)
     d = scene.data
     contacts = int(np.any(np.asarray(d.contact.flex)[: d.ncon] >= 0, axis=1).sum())
+    layout = scene.handles.jacket
+    faces = facing(vertex_positions(scene.model, d, layout)[layout.right_armhole], w0)
     series = [armhole_at_start(scene, "right", w0)["to_aim"]]
     for _ in range(round(hold * config.motion.control_rate)):
         rig.tick()
@@ -114,6 +147,7 @@ def hold_after_approach(user: str, config: TrialConfig, hold: float) -> Held:
         at_tare=series[0],
         swing=swing(np.array(series), config.motion.control_rate),
         contacts=contacts,
+        facing=faces,
     )
 
 
@@ -142,8 +176,8 @@ def _cm(x: float) -> str:
 def report(rows: list[Held | Ended], on: dict[tuple[str, int], bool] | None) -> str:
     lines = [
         "| user | seed | at tare (cm) | rest (cm) | swing, start / end (cm) | period (s) "
-        "| cloth contacts | ended on |",
-        "|---|---|---|---|---|---|---|---|",
+        "| cloth contacts | facing: from the arm / from +x (deg) | ended on |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for h in rows:
         if isinstance(h, Ended):
@@ -154,17 +188,20 @@ def report(rows: list[Held | Ended], on: dict[tuple[str, int], bool] | None) -> 
         got = "-" if on is None or key not in on else ("yes" if on[key] else "no")
         lines.append(
             f"| {h.user} | {h.seed} | {_cm(h.at_tare)} | {_cm(s.rest)} "
-            f"| {100 * s.early:.1f} / {100 * s.late:.1f} | {s.period:.2f} | {h.contacts} | {got} |"
+            f"| {100 * s.early:.1f} / {100 * s.late:.1f} | {s.period:.2f} | {h.contacts} "
+            f"| {h.facing.to_arm:.1f} / {h.facing.to_grip:.1f} | {got} |"
         )
     held = [h for h in rows if isinstance(h, Held)]
     if on is not None:
         lines.append("")
-        lines.append("medians (cm)         at tare   rest   at tare - rest")
+        lines.append(
+            "medians              at tare   rest   at tare - rest (cm)   facing: arm   +x (deg)"
+        )
         for label, want in (("ended on", True), ("ended off", False)):
             group = [h for h in held if on.get((h.user, h.seed)) is want]
             if not group:
                 continue
-            cols = [
+            cm = [
                 statistics.median(v)
                 for v in (
                     [h.at_tare for h in group],
@@ -172,8 +209,12 @@ def report(rows: list[Held | Ended], on: dict[tuple[str, int], bool] | None) -> 
                     [h.at_tare - h.swing.rest for h in group],
                 )
             ]
+            deg = [statistics.median(h.facing[i] for h in group) for i in (0, 1)]
             lines.append(
-                f"  {label:10s} ({len(group):2d})   " + "  ".join(f"{100 * c:+6.1f}" for c in cols)
+                f"  {label:10s} ({len(group):2d})   "
+                + "  ".join(f"{100 * c:+6.1f}" for c in cm)
+                + "                 "
+                + "  ".join(f"{d:5.1f}" for d in deg)
             )
     return "\n".join(lines)
 

@@ -48,18 +48,40 @@ def test_a_trial_without_a_start_is_reported_not_raised(sw: ModuleType) -> None:
     assert sw._job(("user5", 0, fields, 0.1)) == sw.Ended("user5", 0, "unreachable")
 
 
-def test_report_medians_split_by_whether_the_armhole_ended_on(sw: ModuleType) -> None:
-    def held(user: str, at_tare: float, rest: float) -> object:
-        return sw.Held(user, 0, at_tare, sw.Swing(rest, 0.01, 0.008, 1.3), 0)
+def test_facing_of_a_loop_in_a_known_plane(sw: ModuleType) -> None:
+    # A circle in the vertical plane whose normal is 30 degrees from +x; the upper arm
+    # (elbow -> shoulder) runs along +x and rises, so only its horizontal part counts.
+    n = np.array([np.cos(np.radians(30)), np.sin(np.radians(30)), 0.0])
+    e1, e2 = np.array([-n[1], n[0], 0.0]), np.array([0.0, 0.0, 1.0])
+    t = np.linspace(0, 2 * np.pi, 18, endpoint=False)
+    loop = 0.1 * (np.outer(np.cos(t), e1) + np.outer(np.sin(t), e2)) + [0.5, -0.2, 0.9]
+    w0 = np.array([[0.4, -0.2, 0.6], [0.5, -0.2, 0.8], [0.8, -0.2, 1.1]])
+    f = sw.facing(loop, w0)
+    assert f.to_arm == pytest.approx(30.0, abs=1e-6)
+    assert f.to_grip == pytest.approx(30.0, abs=1e-6)
+    # Squared to an arm along the normal itself, the loop faces it; a normal's sign is moot.
+    w0[2, :2] = w0[1, :2] - 0.3 * n[:2]
+    assert sw.facing(loop, w0).to_arm == pytest.approx(0.0, abs=1e-5)  # acos near 1
+    assert sw.facing(loop[::-1], w0).to_grip == pytest.approx(30.0, abs=1e-6)
 
-    rows = [held("user1", 0.01, 0.0), held("user2", -0.03, -0.01), held("user3", -0.05, -0.02)]
+
+def test_report_medians_split_by_whether_the_armhole_ended_on(sw: ModuleType) -> None:
+    def held(user: str, at_tare: float, rest: float, arm: float) -> object:
+        swing = sw.Swing(rest, 0.01, 0.008, 1.3)
+        return sw.Held(user, 0, at_tare, swing, 0, sw.Facing(arm, 30.0))
+
+    rows = [
+        held("user1", 0.01, 0.0, 10.0),
+        held("user2", -0.03, -0.01, 35.0),
+        held("user3", -0.05, -0.02, 39.0),
+    ]
     rows.append(sw.Ended("user4", 0, "perception_failed"))
     on = {("user1", 0): True, ("user2", 0): False, ("user3", 0): False}
     text = sw.report(rows, on)
     assert "| user4 | 0 | ended before the hold: perception_failed |" in text
-    assert "| user2 | 0 | -3.0 | -1.0 | 1.0 / 0.8 | 1.30 | 0 | no |" in text
-    assert "ended on   ( 1)     +1.0    +0.0    +1.0" in text
-    assert "ended off  ( 2)     -4.0    -1.5    -2.5" in text
+    assert "| user2 | 0 | -3.0 | -1.0 | 1.0 / 0.8 | 1.30 | 0 | 35.0 / 30.0 | no |" in text
+    assert "ended on   ( 1)     +1.0    +0.0    +1.0                  10.0   30.0" in text
+    assert "ended off  ( 2)     -4.0    -1.5    -2.5                  37.0   30.0" in text
     assert "medians" not in sw.report(rows, None)
 
 
