@@ -14,13 +14,12 @@ its range over the hold's first and last ``SWING_WINDOW`` seconds; the swing's p
 crossings of the mean); the contacts the cloth has at the tare; and which way the armhole faces
 at the tare (:func:`facing`): the angle of its loop's normal from the perceived upper arm's
 horizontal direction, which the jacket is squared to, and from +x, the flat jacket's normal in
-the grippers' fixed frame.
-With ``--against RUN`` (a Table II run with the same settings) each line also says whether that
-armhole ended on, and the medians of ``at_tare``, ``rest``, ``at_tare - rest`` (the swing's
-share) and the two angles are printed for the armholes that ended on and off. A trial that ends
-before the hold (perception failed, no start in reach, or an abort) gets a line saying so.
-docs/physics.md quotes these figures ("Where the armhole is lost"). This is a measurement of
-the simulator: nothing in a trial reads it.
+the grippers' fixed frame. With ``--against RUN`` (a Table II run with the same settings) each
+line also says whether that armhole ended on, and the medians of ``at_tare``, ``rest``,
+``at_tare - rest`` (the swing's share) and the two angles are printed for the armholes that
+ended on and off. A trial that ends before the hold (perception failed, no start in reach, or
+an abort) gets a line saying so. docs/physics.md quotes these figures ("Where the armhole is
+lost"). This is a measurement of the simulator: nothing in a trial reads it.
 """
 
 from __future__ import annotations
