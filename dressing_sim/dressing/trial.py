@@ -687,12 +687,14 @@ def _dress_arm(
 def approach_direction(w0: np.ndarray) -> np.ndarray:
     """Direction in which the armhole is brought over the hand (unit, world).
 
-    The held armhole hangs in the y-z plane (normal +x, towards the person), so a hand passes
-    through it only by relative motion along x. Approaching along the arm axis alone (which
-    for a hand held low behind the hip is mostly vertical) slid the armhole up beside the hand
-    without threading it. The approach is along the armhole's normal, tilted by the arm axis
-    where that has a +x component: the arm axis projected on x and z, normalised, and blended
-    half-and-half with +x.
+    The flat jacket faces +x (towards the person) in the grippers' fixed frame, so a hand
+    passes through its armhole only by relative motion along x. Approaching along the arm axis
+    alone (which for a hand held low behind the hip is mostly vertical) slid the armhole up
+    beside the hand without threading it. The approach is +x plus the forearm's direction
+    (hand -> elbow) weighted by its +x component, normalised. Squared to the first arm
+    (:meth:`DressingRig.square_to`), the held armhole faces between +x and that arm, 5-51
+    degrees from +x at the tare in Table II; approaching along the arm instead put fewer
+    armholes on (docs/physics.md, "The 0.05 m approach as the default").
     """
     u = np.asarray(w0[1] - w0[0], dtype=float)
     u = u / max(float(np.linalg.norm(u)), 1e-9)
