@@ -366,7 +366,7 @@ def make_rig(
     )
 
 
-@dataclass
+@dataclass(frozen=True)
 class TrialStart:
     """What a trial starts from, before either arm moves."""
 
