@@ -195,7 +195,7 @@ def perceive(
 
         def reachable(mean: np.ndarray, side: str = side) -> bool:
             start = mean + offset
-            for point in (start, start - below):
+            for point in (start, start - below) if below.any() else (start,):
                 if float(np.linalg.norm(point - mounts[side])) > reach:
                     return False
             pose = solve_arm_pose({side: start}, model=robot_model, iterations=200)
