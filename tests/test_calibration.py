@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from dressing_sim.dressing.calibrate import calibration_curve
-from dressing_sim.dressing.trial import TrialConfig
+from dressing_sim.dressing.trial import TrialConfig, approach
+from dressing_sim.errors import ConfigError
 from dressing_sim.users import builtin_user
 
 TAU_F = TrialConfig().force.threshold  # N; the same for both jackets
@@ -32,6 +33,12 @@ def test_zero_offset_path_stays_under_the_threshold(down: list[dict[str, Any]]) 
     assert down[0]["first_detection"] is None
     assert down[0]["peak_windowed"] < TAU_F
     assert down[0]["status"] == "ok"
+
+
+def test_the_approach_takes_hand_elbow_and_shoulder() -> None:
+    path = np.zeros((6, 3))  # a resampled path, not W0: its points 1 and 2 are not the upper arm
+    with pytest.raises(ConfigError, match="w0"):
+        approach(None, None, "right", {}, path, TrialConfig())  # type: ignore[arg-type]
 
 
 def test_force_grows_with_the_offset_below_the_arm(down: list[dict[str, Any]]) -> None:

@@ -1,9 +1,10 @@
 """Does the paper's premise hold in the simulation? Peak windowed wrist force against path offset.
 
 For one user and arm, the robot threads the armhole over the hand exactly as in a trial
-(:func:`dressing_sim.dressing.trial.approach`), the scene is saved, and then for each offset
-``d`` the gripper runs once along the ground-truth path (resampled to a few waypoints) with
-every waypoint after the first moved by ``d`` along ``direction`` (default: perpendicular to
+(:func:`dressing_sim.dressing.trial.approach`, with the jacket squared to W0's upper arm and
+the armhole brought to the ground-truth path's start), the scene is saved, and then for each
+offset ``d`` the gripper runs once along the ground-truth path (resampled to a few waypoints)
+with every waypoint after the first moved by ``d`` along ``direction`` (default: perpendicular to
 the upper arm, downwards, i.e. a path that runs below the arm). Nothing is detected or
 updated: the run records the peak windowed force |F|, the peak tared force, the peak force on
 the person, where |F| first exceeded the threshold, and whether the jacket ended on. The
@@ -98,7 +99,10 @@ def calibration_curve(
     base = truth[idx]
     n = _below_arm(truth) if direction is None else np.asarray(direction, float)
     n = n / max(float(np.linalg.norm(n)), 1e-9)
-    approach(rig, person, side, plan.start_pose, base, config)
+    # The approach reads hand, elbow and shoulder from its W0: square the jacket to the
+    # perceived upper arm as a trial does, not to two points of the resampled forearm.
+    w0 = np.vstack([base[0], plan.initial_path[1:]])
+    approach(rig, person, side, plan.start_pose, w0, config)
     snap = Snapshot(rig)
     rows: list[dict[str, Any]] = []
     for d in offsets:

@@ -713,8 +713,14 @@ def approach(
 ) -> None:
     """Person to the start; armhole over the hand from beyond it (unwatched); tare; follow.
 
-    With ``config.approach_rise`` the armhole comes in that far below the start and ends by
-    rising straight up to it, so its lower rim meets the hanging hand from below."""
+    ``w0`` is the paper's W0, hand, elbow and shoulder plus the grip offset (3 x 3, m): the
+    armhole is brought to ``w0[0]``, the jacket is squared to the upper arm ``w0[1] -> w0[2]``
+    and the approach comes along :func:`approach_direction`. With ``config.approach_rise``
+    the armhole comes in that far below the start and ends by rising straight up to it, so its
+    lower rim meets the hanging hand from below."""
+    w0 = np.asarray(w0, dtype=float)
+    if w0.shape != (3, 3):
+        raise ConfigError("w0", f"must be hand, elbow and shoulder (3 x 3, m); got {w0.shape}")
     person.following = False
     person.aim(rig.scene, side, start_pose)
     if side == "right":
