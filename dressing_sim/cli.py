@@ -748,6 +748,8 @@ class Calibrate:
     approach_rise: float = 0.0
     """How far below the start the approach comes in before rising straight up to it (m);
     0-0.2."""
+    seed: int = 0
+    """Trial seed: which reach poses perception samples, so which start the path runs from."""
     out: Path = Path("results/calibration")
     """Output folder."""
 
@@ -771,6 +773,7 @@ class Calibrate:
                 jacket=self.jacket,
                 approach=self.approach,
                 approach_rise=self.approach_rise,
+                seed=self.seed,
             ),
             end="",
         )

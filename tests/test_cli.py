@@ -281,6 +281,7 @@ def test_snapshot_size_limit_is_the_scene_framebuffer() -> None:
         (["calibrate", "--directions", "sideways"], "directions"),
         (["calibrate", "--approach", "0.5"], "approach"),
         (["calibrate", "--approach-rise", "-0.1"], "approach_rise"),
+        (["calibrate", "--seed", "-1"], "seed"),
         (["dress", "--trials", "0", "--rerun", "save", "{rec}"], "trials"),
         (["dress", "--jobs", "2", "--rerun", "save", "{rec}"], "rerun"),
         (["experiment", "--users", "user1", "--jobs", "-1", "--rerun", "save", "{rec}"], "jobs"),
@@ -328,19 +329,21 @@ def test_calibrate_writes_its_config_and_says_only_what_it_wrote(
     def curve(profile: object, offsets: list[float], config: object, **kw: object) -> list[Any]:
         # A stand-in for the physics: the rows calibration_curve returns.
         row = {"peak_windowed": 1.0, "peak_person": 0.5, "status": "ok", "first_detection": None}
-        return [{"offset": o, **row} for o in offsets]
+        return [{"offset": o, "jacket_on": o == 0.0, **row} for o in offsets]
 
     monkeypatch.setattr(calibrate, "calibration_curve", curve)
     out = tmp_path / "c"
     args = ["calibrate", "--offsets", "0", "0.02", "--directions", "down", "--out", str(out)]
-    assert main([*args, "--approach", "0.08", "--approach-rise", "0.02"]) == 0
+    assert main([*args, "--approach", "0.08", "--approach-rise", "0.02", "--seed", "3"]) == 0
     config = json.loads((out / "config.json").read_text())
+    assert config["trial"]["seed"] == 3
     assert config["offsets"] == [0.0, 0.02] and config["directions"] == ["down"]
     assert (config["trial"]["approach"], config["trial"]["approach_rise"]) == (0.08, 0.02)
     assert config["jacket"] == "coarse" and config["user"]["user"]["name"] == "user1"
     assert "numpy" in config["versions"] and config["command"].startswith("dressing-sim")
-    wrote = capsys.readouterr().out.strip().splitlines()[-1]
-    assert wrote == f"wrote {out}/config.json, calibration.json and calibration.png"
+    printed = capsys.readouterr().out.strip().splitlines()
+    assert "jacket on at the end of the run: down 1 of 2" in printed
+    assert printed[-1] == f"wrote {out}/config.json, calibration.json and calibration.png"
     assert sorted(p.name for p in out.iterdir()) == [
         "calibration.json",
         "calibration.png",

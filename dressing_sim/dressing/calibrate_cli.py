@@ -30,6 +30,7 @@ def write_calibration(
     jacket: str = "coarse",
     approach: float,
     approach_rise: float,
+    seed: int = 0,
 ) -> str:
     """Run :func:`calibration_curve` per direction; write calibration.json and .png.
 
@@ -48,9 +49,13 @@ def write_calibration(
             raise InvalidName("directions", name, DIRECTIONS)
     if not offsets:
         raise ConfigError("offsets", "give at least one offset")
-    # Checks jacket, approach and approach_rise under the flags' names.
+    # Checks jacket, approach, approach_rise and seed under the flags' names.
     config = TrialConfig(
-        jacket=jacket, perception="truth", approach=approach, approach_rise=approach_rise
+        jacket=jacket,
+        perception="truth",
+        approach=approach,
+        approach_rise=approach_rise,
+        seed=seed,
     )
     out = ensure_dir(out)
     payload = {
@@ -83,6 +88,12 @@ def write_calibration(
             cells.append(f"{r['peak_windowed']:.1f} / {r['peak_person']:.1f}{mark}")
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     lines.append("cells: peak windowed wrist force |F| / peak force on the person (N)")
+    # A path the armhole never went round says little about the premise: say which ended on.
+    on = ", ".join(
+        f"{name} {sum(bool(r['jacket_on']) for r in rows)} of {len(rows)}"
+        for name, rows in curves.items()
+    )
+    lines.append(f"jacket on at the end of the run: {on}")
     lines.append("")
     lines.append("first detection: would Algorithm 1's step correct the offset?")
     lines.append("| direction | offset | corrective | along motion | cloth / robot on person (N) |")
