@@ -750,6 +750,9 @@ class Calibrate:
     0-0.2."""
     seed: int = 0
     """Trial seed: which reach poses perception samples, so which start the path runs from."""
+    perception: str = "truth"
+    """What picks the start and W0, which the jacket is squared to: truth (the simulator's
+    landmarks) or vision (as in a trial). The path is always the ground truth."""
     out: Path = Path("results/calibration")
     """Output folder."""
 
@@ -774,6 +777,7 @@ class Calibrate:
                 approach=self.approach,
                 approach_rise=self.approach_rise,
                 seed=self.seed,
+                perception=self.perception,
             ),
             end="",
         )

@@ -282,6 +282,7 @@ def test_snapshot_size_limit_is_the_scene_framebuffer() -> None:
         (["calibrate", "--approach", "0.5"], "approach"),
         (["calibrate", "--approach-rise", "-0.1"], "approach_rise"),
         (["calibrate", "--seed", "-1"], "seed"),
+        (["calibrate", "--perception", "eyes"], "perception"),
         (["dress", "--trials", "0", "--rerun", "save", "{rec}"], "trials"),
         (["dress", "--jobs", "2", "--rerun", "save", "{rec}"], "rerun"),
         (["experiment", "--users", "user1", "--jobs", "-1", "--rerun", "save", "{rec}"], "jobs"),
@@ -336,7 +337,7 @@ def test_calibrate_writes_its_config_and_says_only_what_it_wrote(
     args = ["calibrate", "--offsets", "0", "0.02", "--directions", "down", "--out", str(out)]
     assert main([*args, "--approach", "0.08", "--approach-rise", "0.02", "--seed", "3"]) == 0
     config = json.loads((out / "config.json").read_text())
-    assert config["trial"]["seed"] == 3
+    assert (config["trial"]["seed"], config["trial"]["perception"]) == (3, "truth")
     assert config["offsets"] == [0.0, 0.02] and config["directions"] == ["down"]
     assert (config["trial"]["approach"], config["trial"]["approach_rise"]) == (0.08, 0.02)
     assert config["jacket"] == "coarse" and config["user"]["user"]["name"] == "user1"

@@ -31,6 +31,7 @@ def write_calibration(
     approach: float,
     approach_rise: float,
     seed: int = 0,
+    perception: str = "truth",
 ) -> str:
     """Run :func:`calibration_curve` per direction; write calibration.json and .png.
 
@@ -49,10 +50,10 @@ def write_calibration(
             raise InvalidName("directions", name, DIRECTIONS)
     if not offsets:
         raise ConfigError("offsets", "give at least one offset")
-    # Checks jacket, approach, approach_rise and seed under the flags' names.
+    # Checks jacket, approach, approach_rise, seed and perception under the flags' names.
     config = TrialConfig(
         jacket=jacket,
-        perception="truth",
+        perception=perception,
         approach=approach,
         approach_rise=approach_rise,
         seed=seed,
@@ -77,7 +78,8 @@ def write_calibration(
         )
     _plot(curves, config, out / "calibration.png", profile.name)
     lines = [
-        f"calibration of {profile.name} ({jacket} jacket), right arm, ground-truth path offset"
+        f"calibration of {profile.name} ({jacket} jacket), right arm, ground-truth path offset,"
+        f" from the start of seed {seed} ({perception} perception)"
     ]
     lines.append("| direction | " + " | ".join(f"{100 * o:.0f} cm" for o in offsets) + " |")
     lines.append("|---|" + "---|" * len(offsets))
