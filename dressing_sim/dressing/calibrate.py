@@ -99,8 +99,8 @@ def calibration_curve(
     base = truth[idx]
     n = _below_arm(truth) if direction is None else np.asarray(direction, float)
     n = n / max(float(np.linalg.norm(n)), 1e-9)
-    # The approach reads hand, elbow and shoulder from its W0: square the jacket to the
-    # perceived upper arm as a trial does, not to two points of the resampled forearm.
+    # The approach reads hand, elbow and shoulder from its W0: square the jacket to W0's
+    # upper arm as a trial does, not to two points of the resampled forearm.
     w0 = np.vstack([base[0], plan.initial_path[1:]])
     approach(rig, person, side, plan.start_pose, w0, config)
     snap = Snapshot(rig)
