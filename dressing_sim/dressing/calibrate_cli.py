@@ -30,8 +30,8 @@ def write_calibration(
     jacket: str = "coarse",
     approach: float,
     approach_rise: float,
-    seed: int = 0,
-    perception: str = "truth",
+    seed: int,
+    perception: str,
 ) -> str:
     """Run :func:`calibration_curve` per direction; write calibration.json and .png.
 
