@@ -522,13 +522,13 @@ def test_trials_that_ended_before_dressing_are_not_averaged_as_zeros(
     }
     s = summarise([rec, early])["user1|adam"]
     assert (s["trials"], s["dressed"]) == (2, 1)
-    assert s["iterations"] == (rec["iterations"] / 2.0, 0.0)  # one trial: std 0
+    assert s["iterations"] == (rec["iterations"], 0.0)  # one trial: std 0
     assert s["energy"] == (rec["energy"], 0.0)
     assert s["time"] == (rec["wall_time"], 0.0)
     assert s["before_dressing"] == {"unreachable": 1}
     row = next(line for line in table_ii({"user1|adam": s}).splitlines() if "| user1 |" in line)
     assert row.startswith(
-        f"| user1 | adam | 2 (1 dressed) | {rec['iterations'] / 2.0:.2f} (0.00) |"
+        f"| user1 | adam | 2 (1 dressed) | {rec['iterations']:.2f} (0.00) |"
     )
     # None dressed: no means at all, not zeros.
     none = summarise([early])["user1|adam"]

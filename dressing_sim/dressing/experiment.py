@@ -282,7 +282,9 @@ def summarise(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             "optimiser": rs[0]["optimiser"],
             "trials": len(rs),
             "dressed": len(dressed),
-            "iterations": _ms([r["iterations"] / 2.0 for r in dressed]),
+            # Both arms' iterations, as the paper counts them per experiment, like its time and
+            # energy: an arm that is not attempted adds none.
+            "iterations": _ms([float(r["iterations"]) for r in dressed]),
             "time": _ms([r["wall_time"] for r in dressed]),
             "sim_time": _ms([r["sim_time"] for r in dressed]),
             "energy": _ms([r["energy"] for r in dressed]),
@@ -343,9 +345,9 @@ def _counts(items: Any) -> dict[str, int]:
 
 
 def table_ii(summary: dict[str, dict[str, Any]]) -> str:
-    """Markdown Table II: ours (per arm iterations, wall time, energy) beside the paper's."""
+    """Markdown Table II: ours (iterations, wall time, energy per trial) beside the paper's."""
     lines = [
-        "| user | optimiser | trials | iterations per arm | time (s) | energy (N) "
+        "| user | optimiser | trials | iterations per trial | time (s) | energy (N) "
         "| paper iterations | paper time (s) | paper energy (N) | jacket on (right, left, both) "
         "| arms converged "
         "| error W0 -> final, arms optimised (m) | mean per waypoint (m) "
