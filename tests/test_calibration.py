@@ -41,20 +41,17 @@ def test_the_approach_takes_hand_elbow_and_shoulder() -> None:
         approach(None, None, "right", {}, path, TrialConfig())  # type: ignore[arg-type]
 
 
-#: How far (fraction of the curve's peak) a reading may fall from one offset to the next. The
-#: curve rises and then levels off at about 11 N (docs/physics.md: Calibration); on the
-#: plateau the order of two readings is round-off and differs between kinds of machine (the
-#: default jacket at 3 and 6 cm: 11.54 and 11.41 N on an AMD EPYC with AVX-512; at 6 and
-#: 9 cm: 11.3 and 11.2 N on an Intel Xeon). A fall of more than this would be the curve
-#: turning down.
-PLATEAU = 0.05
-
-
 def test_force_grows_with_the_offset_below_the_arm(down: list[dict[str, Any]]) -> None:
+    # Grows, as the detector sees it: above the true path's force everywhere, and past tau_f
+    # at the last offset, never falling back under it. Not sorted: the curve levels off at
+    # about 11 N (docs/physics.md: Calibration), and on the level the order of two readings
+    # differs between kinds of machine (the default jacket at 3 and 6 cm: 11.54 and 11.41 N
+    # on an AMD EPYC with AVX-512).
     peaks = [row["peak_windowed"] for row in down]
     assert all(p > peaks[0] for p in peaks[1:])
-    assert all(b >= a - PLATEAU * max(peaks) for a, b in zip(peaks, peaks[1:]))
     assert peaks[-1] > TAU_F
+    first = next(i for i, p in enumerate(peaks) if p > TAU_F)
+    assert all(p > TAU_F for p in peaks[first:])
     # 6 cm below is detected; 3 cm is at the edge of the armhole's slack: with the coarse
     # jacket 10.9 N on one machine, 3.9 N on another, with the default one 5.6 N
     # (docs/physics.md: Calibration), so it is not asserted.

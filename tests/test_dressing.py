@@ -527,9 +527,7 @@ def test_trials_that_ended_before_dressing_are_not_averaged_as_zeros(
     assert s["time"] == (rec["wall_time"], 0.0)
     assert s["before_dressing"] == {"unreachable": 1}
     row = next(line for line in table_ii({"user1|adam": s}).splitlines() if "| user1 |" in line)
-    assert row.startswith(
-        f"| user1 | adam | 2 (1 dressed) | {rec['iterations']:.2f} (0.00) |"
-    )
+    assert row.startswith(f"| user1 | adam | 2 (1 dressed) | {rec['iterations']:.2f} (0.00) |")
     # None dressed: no means at all, not zeros.
     none = summarise([early])["user1|adam"]
     assert "| user1 | adam | 1 (0 dressed) | - | - | - |" in table_ii({"user1|adam": none})
