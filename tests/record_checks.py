@@ -28,6 +28,8 @@ def check_record(rec: dict[str, Any], config: TrialConfig) -> int:
     detections are not vacuous.
     """
     assert [a["side"] for a in rec["arms"]] == ["right", "left"]
+    # Table II's iterations are the trial's, both arms together, as the paper counts them.
+    assert rec["iterations"] == sum(a["iterations"] for a in rec["arms"])
     detections = 0
     for arm in rec["arms"]:
         paths = [np.array(p) for p in arm["paths"]]

@@ -415,7 +415,8 @@ def write_summary(records: Sequence[dict[str, Any]], out: Path, title: str) -> s
         out / table_file,
         f"# {title}\n\nOurs (simulation) beside Gao et al. (IROS 2016, real Baxter). Mean (std) "
         "over the trials that reached dressing (the trials column says how many, when not all "
-        "did). Iterations are per arm; time is our wall time for both arms.\n\n" + table,
+        "did). Iterations, time (our wall time) and energy are per trial, both arms together, "
+        "as the paper's are; an arm not attempted adds none.\n\n" + table,
     )
     # A group with no optimised arm has NaN means: null in the file.
     write_json_atomic(out / summary_file, finite_or_null(summary))
