@@ -53,8 +53,8 @@ def test_force_grows_with_the_offset_below_the_arm(down: list[dict[str, Any]]) -
     first = next(i for i, p in enumerate(peaks) if p > TAU_F)
     assert all(p > TAU_F for p in peaks[first:])
     # 6 cm below is detected; 3 cm is at the edge of the armhole's slack: with the coarse
-    # jacket 10.9 N on one machine, 3.9 N on another, with the default one 5.6 N
-    # (docs/physics.md: Calibration), so it is not asserted.
+    # jacket 10.9 N on one machine, 3.9 N on another, with the default one 5.6 N on one and
+    # 11.5 N on another (docs/physics.md: Calibration), so it is not asserted.
     assert down[-1]["first_detection"] is not None
 
 
