@@ -260,23 +260,37 @@ def path_error(path: np.ndarray, truth: np.ndarray) -> dict[str, float]:
     return {"sum": float(dist.sum()), "mean": float(dist.mean()), "max": float(dist.max())}
 
 
-@dataclass
+@dataclass(kw_only=True)
 class ArmRecord:
+    """What one arm of a trial did; :meth:`to_dict` is its entry in the record's ``arms``."""
+
     side: str
+    """``right`` or ``left``."""
     result: OptimisationResult | None
+    """Algorithm 1's result; None for an arm not attempted or stopped before it began."""
     termination: str
+    """Algorithm 1's termination, or why the arm stopped (``safety_abort``, ``unstable``,
+    ``unreachable``, or ``skipped`` after the other arm stopped)."""
     message: str
+    """Why an arm ended otherwise than ``converged`` or ``t_max`` (empty if it did not)."""
     truth: np.ndarray
+    """The user's ground-truth path for this start (m, world; evaluation only)."""
     initial_path: np.ndarray
-    executed: list[list[list[float]]]
-    jacket_on: dict[str, Any]
-    peak_wrist_windowed: float
+    """W0, the perceived hand, elbow and shoulder plus the grip offset (m, world)."""
+    executed: list[list[list[float]]] = field(default_factory=list)
+    """Per iteration, the gripper target where each of its motions ended (m, world)."""
+    jacket_on: dict[str, Any] = field(default_factory=lambda: {"on": False})
+    """:func:`jacket_on` at the arm's end."""
+    peak_wrist_windowed: float = 0.0
     """Largest windowed wrist force |F| after the arm's tare (N)."""
-    peak_wrist_combined: float
+    peak_wrist_combined: float = 0.0
     """Largest tared wrist force |g| after the arm's tare (N)."""
-    peak_person: dict[str, float]
-    peak_person_sustained: dict[str, float]
-    perceived: dict[str, list[float] | None]
+    peak_person: dict[str, float] = field(default_factory=dict)
+    """Largest contact force per body part in one tick (N)."""
+    peak_person_sustained: dict[str, float] = field(default_factory=dict)
+    """Largest mean force per body part over the force window's ticks (N)."""
+    perceived: dict[str, list[float] | None] = field(default_factory=dict)
+    """The landmarks perception found in the start pose (m, world; None where it did not)."""
     sources: list[dict[str, float]] = field(default_factory=list)
     """Per resistance the probe returned: normal contact force on the person from the cloth
     and from the robot (N)."""
@@ -582,19 +596,13 @@ def _skipped(
     side: str, plan: ArmPlan, truth: np.ndarray, why: str, *, termination: str = "skipped"
 ) -> ArmRecord:
     return ArmRecord(
-        side,
-        None,
-        termination,
-        why,
-        truth,
-        plan.initial_path,
-        [],
-        {"on": False},
-        0.0,
-        0.0,
-        {},
-        {},
-        plan.perceived,
+        side=side,
+        result=None,
+        termination=termination,
+        message=why,
+        truth=truth,
+        initial_path=plan.initial_path,
+        perceived=plan.perceived,
     )
 
 
@@ -660,27 +668,27 @@ def _dress_arm(
     on = jacket_on(scene, side)
     person.following = False
     return ArmRecord(
-        side,
-        result,
-        termination,
-        message,
-        truth,
-        plan.initial_path,
-        executed,
-        on,
-        rig.peaks.wrist_windowed,
-        rig.peaks.wrist_combined,
-        dict(rig.peaks.person),
-        dict(rig.peaks.person_sustained),
-        plan.perceived,
-        sources,
-        changes,
-        rig.peaks.wrist_before_tare,
-        dict(rig.peaks.person_backoff),
-        rig.peaks.backoff.to_dict() if rig.peaks.backoff is not None else {},
-        grippers,
-        rig.tracking.to_dict(),
-        start,
+        side=side,
+        result=result,
+        termination=termination,
+        message=message,
+        truth=truth,
+        initial_path=plan.initial_path,
+        executed=executed,
+        jacket_on=on,
+        peak_wrist_windowed=rig.peaks.wrist_windowed,
+        peak_wrist_combined=rig.peaks.wrist_combined,
+        peak_person=dict(rig.peaks.person),
+        peak_person_sustained=dict(rig.peaks.person_sustained),
+        perceived=plan.perceived,
+        sources=sources,
+        changes=changes,
+        peak_wrist_before_tare=rig.peaks.wrist_before_tare,
+        peak_person_backoff=dict(rig.peaks.person_backoff),
+        backoff=rig.peaks.backoff.to_dict() if rig.peaks.backoff is not None else {},
+        grippers=grippers,
+        tracking=rig.tracking.to_dict(),
+        armhole_start=start,
     )
 
 
