@@ -742,7 +742,9 @@ class Calibrate:
     directions: tuple[str, ...] = ("down", "up", "back", "out")
     """Offset directions (robot frame): down, up, back, out."""
     jacket: str = "coarse"
-    """Jacket resolution: default or coarse."""
+    """Jacket resolution: default or coarse. Coarse here, unlike dress and experiment: from
+    user1's seed-0 start the default jacket's armhole ends off in every row (README, "The
+    calibration curve")."""
     approach: float = 0.05
     """How far beyond the hand the armhole starts its approach (m); 0.02-0.3."""
     approach_rise: float = 0.0
