@@ -136,3 +136,12 @@ def test_the_readme_command_table_lists_every_experiment_script() -> None:
     scripts = {p.stem for p in (ROOT / "experiments").glob("*.py")}
     assert scripts, "no experiment scripts found"
     assert scripts - listed == set(), "experiment scripts missing from the README's command table"
+
+
+def test_physics_md_lists_each_of_its_sections_at_the_top() -> None:
+    text = (ROOT / "docs" / "physics.md").read_text()
+    head, _, body = text.partition("\n## ")
+    sections = {_slug(h) for h in re.findall(r"^## (.*)$", "## " + body, flags=re.M)}
+    listed = set(re.findall(r"\]\(#([^)]+)\)", head))
+    assert sections, "no sections found"
+    assert sections - listed == set(), "sections missing from docs/physics.md's list"
