@@ -20,15 +20,14 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import multiprocessing
 import os
 import re
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from dressing_sim._pool import worker_pool
 from dressing_sim.dressing.trial import TrialConfig, run_trial
 from dressing_sim.errors import BaselineOnBoundary, ConfigError, DatasetError
 from dressing_sim.io import ensure_dir, json_diff, save_figure, write_json_atomic
@@ -64,10 +63,6 @@ SCALARS: dict[str, tuple[str, float]] = {
 three waypoints (floor 2 mm); the peak windowed wrist force |F| after the tare (floor 5% of
 tau_f) and the largest raw wrist reading before it (the approach, with the jacket's weight in
 it) see the physics even when the optimiser meets no resistance and the path never changes."""
-
-# Trials run in fresh interpreters: forking a process that already runs threads (BLAS,
-# rerun, a test runner) can deadlock the children.
-_SPAWN = multiprocessing.get_context("spawn")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -235,7 +230,7 @@ def _run_all(tasks: Sequence[Task], jobs: int) -> dict[tuple[str, str], dict[str
         results = [_run_task(t) for t in tasks]
     else:
         # Trials are independent and deterministic: a worker gives the same record as a loop.
-        with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=_SPAWN) as pool:
+        with worker_pool(min(jobs, len(tasks))) as pool:
             results = list(pool.map(_run_task, tasks))
     return {(name, label): summary for name, label, summary in results}
 

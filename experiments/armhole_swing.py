@@ -26,14 +26,15 @@ from __future__ import annotations
 
 import argparse
 import math
+import multiprocessing
 import os
 import statistics
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 
+from dressing_sim._pool import worker_pool
 from dressing_sim.dressing.experiment import read_run
 from dressing_sim.dressing.trial import (
     TrialConfig,
@@ -247,7 +248,7 @@ def main(argv: list[str] | None = None) -> int:
     except DressingSimError as err:
         p.exit(2, f"error: {err}\n")
     jobs = [(u, s, fields, float(args.hold)) for u in args.users for s in args.seeds]
-    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+    with worker_pool(max(1, args.jobs), context=multiprocessing.get_context()) as pool:
         rows = list(pool.map(_job, jobs))
     print(report(rows, on))
     return 0

@@ -11,11 +11,10 @@ from __future__ import annotations
 
 import json
 import math
-import multiprocessing
 import os
 import sys
 from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import Future, as_completed
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -23,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from dressing_sim._checks import integer
+from dressing_sim._pool import worker_pool
 from dressing_sim.dressing.figures import natural_key, plot_path_iterations
 from dressing_sim.dressing.trial import TrialConfig, run_trial, settings_digest
 from dressing_sim.errors import ConfigError, DatasetError
@@ -53,10 +53,6 @@ SUMMARY_FILES = ("table2.md", "summary.json")
 PLOT_FILES = ("energy_curves.png", "paths.png")
 """What :func:`write_summary` writes (the plots only when there are records); a fresh run
 deletes the old ones."""
-
-# Trials run in fresh interpreters: forking a process that already runs threads (BLAS,
-# rerun, a test runner) can deadlock the children.
-_SPAWN = multiprocessing.get_context("spawn")
 
 
 def trial_key(record: dict[str, Any]) -> tuple[str, str, int]:
@@ -245,7 +241,7 @@ def run_trials(
                 k = shown[(profile.name, config.optimiser, t)]
                 finished(run_trial(profile, config, trial=t, sink=sink, recording_trial=k))
     else:
-        with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=_SPAWN) as pool:
+        with worker_pool(min(jobs, len(todo))) as pool:
             futures = [pool.submit(_run_one, (p.to_dict(), c, t)) for p, c, t in todo]
             collect(futures, finished)
     records.sort(key=trial_key)

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import statistics
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from dressing_sim._checks import boolean, integer, real
+from dressing_sim._pool import worker_pool
 from dressing_sim.errors import ConfigError
 from dressing_sim.optim.algorithm import OptimisationResult, OptimiserConfig, optimise_path
 from dressing_sim.optim.rules import RULES, UpdateRule, make_rule, resolve_rule, rule_source
@@ -200,7 +201,9 @@ def run_benchmark(
                 on_method_done(method, records)
         return records
     tasks = [(m, i) for m in config.methods for i in range(len(pairs))]
-    with ProcessPoolExecutor(jobs, initializer=_init_worker, initargs=(pairs, config)) as pool:
+    # The default context (fork on Linux): a worker needs only the pairs it is handed.
+    ctx = multiprocessing.get_context()
+    with worker_pool(jobs, context=ctx, initializer=_init_worker, initargs=(pairs, config)) as pool:
         # One ordered map over all tasks keeps both cores busy across method boundaries.
         stream = pool.map(_task, *zip(*tasks, strict=True), chunksize=4)
         for record in stream:
