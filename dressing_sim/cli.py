@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -16,6 +17,29 @@ from dressing_sim.synthetic.benchmark import SyntheticConfig
 
 if TYPE_CHECKING:  # the scene pulls in MuJoCo and dm_control: import it only when used
     from dressing_sim.scene.compose import DressingScene
+
+
+def _join_docstring_lines() -> None:
+    """Let a field docstring's wrapped lines read as one paragraph in ``--help``.
+
+    tyro 1.0 takes field docstrings as written, continuation indent included, and starts a new
+    line before any line that does not begin with a letter: every wrapped docstring came out
+    broken after its first line. Dedenting them first (``inspect.cleandoc``) restores tyro's
+    own rule (blank lines and list items still break). A tyro without the hook is left as is.
+    """
+    docstrings = getattr(tyro, "_docstrings", None)
+    parse = getattr(docstrings, "parse_docstring_from_object", None)
+    if docstrings is None or parse is None or getattr(parse, "dedented", False):
+        return
+
+    def dedented(obj: object) -> dict[str, str]:
+        return {name: inspect.cleandoc(text) for name, text in parse(obj).items()}
+
+    dedented.dedented = True  # type: ignore[attr-defined]
+    docstrings.parse_docstring_from_object = dedented
+
+
+_join_docstring_lines()
 
 
 @dataclass(frozen=True, kw_only=True)

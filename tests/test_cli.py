@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -434,3 +435,29 @@ def test_the_cli_defaults_are_the_trial_configs() -> None:
         TrialConfig().approach,
         TrialConfig().approach_rise,
     )
+
+
+@pytest.mark.parametrize(
+    ("command", "option", "wrapped_text"),
+    [
+        # A field of the command line's own dataclasses, and one of the package's configs.
+        ("dress", "--direction", "signed (turned by the sign of F, so a falling force"),
+        ("synthetic", "--max-waypoints", "as soon as a path being built has more"),
+    ],
+)
+def test_help_joins_a_docstring_wrapped_over_lines(
+    command: str, option: str, wrapped_text: str
+) -> None:
+    # So wide that rich wraps nothing: every line break left is one that tyro put in.
+    proc = subprocess.run(
+        [sys.executable, "-m", "dressing_sim.cli", command, "--help"],
+        capture_output=True,
+        text=True,
+        check=False,
+        env={**os.environ, "COLUMNS": "1000"},
+    )
+    assert proc.returncode == 0, proc.stderr
+    rows = proc.stdout.splitlines()
+    row = next(i for i, line in enumerate(rows) if option in line)
+    # The option's help starts on its own row or, for a long option name, on the next.
+    assert wrapped_text in rows[row] + rows[row + 1], "\n".join(rows[row : row + 3])
