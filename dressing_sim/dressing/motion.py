@@ -214,29 +214,11 @@ class RobotIK:
         self.posture.set_target(q.copy())
         return trajectory
 
-    def min_distance(self) -> tuple[float, str]:
-        """Smallest distance over the collision-avoidance pairs at the IK configuration (m),
-        and which pair."""
-        m, data = self.model, self.configuration.data
-        fromto = np.zeros(6)
-        best, name = np.inf, ""
-        for a, b in self.collision.geom_id_pairs:
-            dist = mujoco.mj_geomDistance(m, data, a, b, 0.2, fromto)
-            if dist < best:
-                best = dist
-                name = f"{m.body(m.geom_bodyid[a]).name}/{m.body(m.geom_bodyid[b]).name}"
-        return float(best), name
-
     def drive_to(self, side_q: np.ndarray) -> None:
         """Write joint angles (of the IK model) to the scene's arm actuators."""
         ctrl = self._scene.data.ctrl
         for side in SIDES:
             ctrl[self._actuators[side]] = side_q[self._arm_qidx[side]]
-
-    def sync(self) -> None:
-        """Start from the scene's current robot joint angles."""
-        self.configuration.update(self._scene.data.qpos[self._scene_qadr].copy())
-        self.posture.set_target(self.configuration.q.copy())
 
     def endpoint(self, side: str) -> np.ndarray:
         """Where IK has put the endpoint site (the commanded pose, m)."""
