@@ -14,16 +14,22 @@ import pytest
 
 from dressing_sim._pool import SPAWN, worker_pool
 
-# A parent that starts one worker, prints its pid, gives it a long task and waits.
+# A parent that starts two workers, prints their pids, gives them long tasks and waits.
+# (Two, because a forked worker inherits its elder sibling's end of the parent's pipe.)
 PARENT = textwrap.dedent(
     """
     import multiprocessing, os, sys, time
     from dressing_sim._pool import worker_pool
+    def pid_after(seconds):
+        time.sleep(seconds)
+        return os.getpid()
     if __name__ == "__main__":
         ctx = multiprocessing.get_context(sys.argv[1])
-        pool = worker_pool(1, context=ctx)
-        print(pool.submit(os.getpid).result(), flush=True)
-        pool.submit(time.sleep, 120)
+        pool = worker_pool(2, context=ctx)
+        pids = {f.result() for f in [pool.submit(pid_after, 1.0) for _ in range(2)]}
+        print(*sorted(pids), flush=True)
+        for _ in pids:
+            pool.submit(time.sleep, 120)
         time.sleep(120)
     """
 )
@@ -48,22 +54,23 @@ def test_workers_leave_when_the_parent_is_killed(
     parent = subprocess.Popen(
         [sys.executable, str(script), start], stdout=subprocess.PIPE, text=True
     )
-    worker = 0
+    workers: list[int] = []
     try:
         assert parent.stdout is not None
-        worker = int(parent.stdout.readline())
-        assert _alive(worker)
+        workers = [int(pid) for pid in parent.stdout.readline().split()]
+        assert len(workers) == 2 and all(_alive(w) for w in workers)
         parent.send_signal(sig)
         parent.wait(timeout=30)
         deadline = time.monotonic() + 30
-        while _alive(worker) and time.monotonic() < deadline:
+        while any(_alive(w) for w in workers) and time.monotonic() < deadline:
             time.sleep(0.05)
-        assert not _alive(worker), "the worker outlived its parent"
+        assert not any(_alive(w) for w in workers), "a worker outlived its parent"
     finally:
         parent.kill()
         parent.wait()
-        if worker and _alive(worker):
-            os.kill(worker, signal.SIGKILL)
+        for w in workers:
+            if _alive(w):
+                os.kill(w, signal.SIGKILL)
 
 
 def _double(x: int) -> int:
