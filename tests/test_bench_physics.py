@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
 import mujoco
 import pytest
 
-from dressing_sim.dressing.bench import format_physics
+from dressing_sim.dressing.bench import format_bench, format_physics
 from dressing_sim.scene.bench import step_stats
 from dressing_sim.scene.compose import SceneOptions, build_scene
 
@@ -65,3 +70,63 @@ def test_step_stats_restores_a_callback_set_before_it() -> None:
         assert mujoco.get_mjcb_time() is clock
     finally:
         mujoco.set_mjcb_time(None)
+
+
+# In a fresh process, so the block is sure to raise the peak (a test worker's may be higher).
+# The peak is then what is resident now (Linux's VmRSS, kB) plus the block.
+PEAK_CHECK = """
+import numpy as np
+from dressing_sim.dressing.bench import peak_rss_mb
+def resident():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) * 1024 / 1e6
+now = resident()
+block = np.ones(300_000_000 // 8)  # 300 MB, written, so its pages are resident
+print(now, peak_rss_mb())
+"""
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads VmRSS in /proc")
+def test_peak_memory_is_in_megabytes_and_sees_a_new_allocation() -> None:
+    out = subprocess.run(
+        [sys.executable, "-c", PEAK_CHECK], capture_output=True, text=True, check=True
+    ).stdout
+    now, peak = map(float, out.split())
+    assert now > 10  # numpy and MuJoCo are loaded
+    assert 290 < peak - now < 320  # a unit off (KiB, bytes) would be 1000 times off
+
+
+def _bench_result(**extra: Any) -> dict[str, Any]:
+    return {
+        "user": "user1",
+        "jacket": "coarse",
+        "perception": "truth",
+        "repeats": 1,
+        "wall": 8.0,
+        "walls": [8.0],
+        "scene_build": 0.2,
+        "split": {"physics": 4.0, "ik": 1.0, "other": 3.0, "sim_time": 12.0},
+        "real_time_factor": 1.5,
+        "arms": [("right", "converged", 1)],
+        "beyond_jacket_reach": False,
+        "peak_person_force": 3.0,
+        "peak_person_force_sustained": 1.0,
+        **extra,
+    }
+
+
+def test_bench_prints_the_peak_memory_where_it_is_known() -> None:
+    text = format_bench(_bench_result(peak_rss_mb=236.6))
+    assert "peak memory of the process: 237 MB (resident)" in text
+    assert "peak memory" not in format_bench(_bench_result(peak_rss_mb=None))
+    recorded = format_bench(
+        _bench_result(
+            peak_rss_mb=236.6,
+            wall_recorded=8.4,
+            overhead=0.05,
+            recording_mb=2.7,
+            peak_rss_recorded_mb=333.2,
+        )
+    )
+    assert "file 2.7 MB, peak memory 333 MB" in recorded

@@ -1,13 +1,15 @@
-"""Benchmark of one full dressing trial: wall time, its split, and the cost of recording.
+"""Benchmark of one full dressing trial: wall time, its split, memory, and the cost of recording.
 
 Each repeat runs the same trial (same user, config and seed) once without recording and once
 saving a rerun recording, in alternating order, so the overhead is a ratio measured on the
-same machine at the same time. Figures are medians over the repeats.
+same machine at the same time. Figures are medians over the repeats. Memory is the process's
+peak resident set: what one ``--jobs`` worker needs.
 """
 
 from __future__ import annotations
 
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -17,6 +19,16 @@ from dressing_sim.dressing.trial import TrialConfig, run_trial
 from dressing_sim.scene.bench import step_stats
 from dressing_sim.scene.compose import DressingScene
 from dressing_sim.users import UserProfile
+
+
+def peak_rss_mb() -> float | None:
+    """The process's peak resident memory so far (MB), or None where the OS does not say."""
+    try:
+        import resource
+    except ImportError:  # Windows
+        return None
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / 1e6 if sys.platform == "darwin" else peak * 1024 / 1e6  # bytes; else KiB
 
 
 def bench_trial(
@@ -30,6 +42,7 @@ def bench_trial(
     logged: list[float] = []
     sizes: list[int] = []
     build: list[float] = []
+    rss_plain: float | None = None  # before any recording has been made
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(repeats):
             order = (False, True) if k % 2 == 0 else (True, False)
@@ -50,6 +63,8 @@ def bench_trial(
                     rec = run_trial(profile, config, scene=scene)
                     rec["bench_wall"] = time.perf_counter() - t0
                     plain.append(rec)
+                    if not logged:
+                        rss_plain = peak_rss_mb()
     wall = statistics.median(r["bench_wall"] for r in plain)
     split = {
         key: statistics.median(r["timing"][key] for r in plain)
@@ -71,11 +86,13 @@ def bench_trial(
         "beyond_jacket_reach": config.beyond_jacket_reach,
         "peak_person_force": float(plain[0]["peak_person_force"]),
         "peak_person_force_sustained": float(plain[0]["peak_person_force_sustained"]),
+        "peak_rss_mb": rss_plain,
     }
     if record and logged:
         out["wall_recorded"] = statistics.median(logged)
         out["overhead"] = statistics.median(logged) / wall - 1.0
         out["recording_mb"] = statistics.median(sizes) / 1e6
+        out["peak_rss_recorded_mb"] = peak_rss_mb()
     return out
 
 
@@ -135,9 +152,16 @@ def format_bench(result: dict[str, Any]) -> str:
         + f"; peak force on the person {result['peak_person_force']:.1f} N (one tick), "
         f"{result['peak_person_force_sustained']:.1f} N (force-window mean)",
     ]
+    if result["peak_rss_mb"] is not None:
+        lines.append(
+            f"  peak memory of the process: {result['peak_rss_mb']:.0f} MB (resident), what "
+            "one --jobs worker needs"
+        )
     if "overhead" in result:
+        recorded = result["peak_rss_recorded_mb"]
         lines.append(
             f"  with a saved rerun recording: {result['wall_recorded']:.2f} s "
             f"({100 * result['overhead']:+.1f}%), file {result['recording_mb']:.1f} MB"
+            + (f", peak memory {recorded:.0f} MB" if recorded is not None else "")
         )
     return "\n".join(lines) + "\n"
