@@ -18,8 +18,10 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
+# user4: the built-in user whose arm meets resistance from vision's W0, so the recording shows a
+# detection and the path moving away from it.
 demo: setup
-	$(VENV)/bin/dressing-sim dress --user user1 --out $(OUT) --rerun save $(OUT)/dressing.rrd
+	$(VENV)/bin/dressing-sim dress --user user4 --out $(OUT) --rerun save $(OUT)/dressing.rrd
 	@echo "open the recording with: $(VENV)/bin/rerun $(OUT)/dressing.rrd"
 
 lint: setup
