@@ -1,4 +1,4 @@
-"""What produced a result: package versions, the machine and the command line."""
+"""What produced a result: package versions, the machine and the command line; peak memory."""
 
 from __future__ import annotations
 
@@ -64,3 +64,13 @@ def provenance() -> dict[str, Any]:
         "machine": machine(),
         "command": " ".join(["dressing-sim", *sys.argv[1:]]),
     }
+
+
+def peak_rss_mb() -> float | None:
+    """The process's peak resident memory so far (MB), or None where the OS does not say."""
+    try:
+        import resource
+    except ImportError:  # Windows
+        return None
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / 1e6 if sys.platform == "darwin" else peak * 1024 / 1e6  # bytes; else KiB

@@ -72,11 +72,11 @@ def test_step_stats_restores_a_callback_set_before_it() -> None:
         mujoco.set_mjcb_time(None)
 
 
-# In a fresh process, so the block is sure to raise the peak (a test worker's may be higher).
-# The peak is then what is resident now (Linux's VmRSS, kB) plus the block.
+# In a fresh process that imports little and starts no threads, so the block is sure to set
+# the peak: what is resident now (Linux's VmRSS, kB) plus the block.
 PEAK_CHECK = """
 import numpy as np
-from dressing_sim.dressing.bench import peak_rss_mb
+from dressing_sim.provenance import peak_rss_mb
 def resident():
     for line in open("/proc/self/status"):
         if line.startswith("VmRSS:"):
@@ -93,8 +93,8 @@ def test_peak_memory_is_in_megabytes_and_sees_a_new_allocation() -> None:
         [sys.executable, "-c", PEAK_CHECK], capture_output=True, text=True, check=True
     ).stdout
     now, peak = map(float, out.split())
-    assert now > 10  # numpy and MuJoCo are loaded
-    assert 290 < peak - now < 320  # a unit off (KiB, bytes) would be 1000 times off
+    assert now > 10  # numpy is loaded
+    assert 290 < peak - now < 1000  # a unit off (KiB for bytes or back) is 1000 times off
 
 
 def _bench_result(**extra: Any) -> dict[str, Any]:

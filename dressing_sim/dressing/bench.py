@@ -9,26 +9,16 @@ peak resident set: what one ``--jobs`` worker needs.
 from __future__ import annotations
 
 import statistics
-import sys
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
 from dressing_sim.dressing.trial import TrialConfig, run_trial
+from dressing_sim.provenance import peak_rss_mb
 from dressing_sim.scene.bench import step_stats
 from dressing_sim.scene.compose import DressingScene
 from dressing_sim.users import UserProfile
-
-
-def peak_rss_mb() -> float | None:
-    """The process's peak resident memory so far (MB), or None where the OS does not say."""
-    try:
-        import resource
-    except ImportError:  # Windows
-        return None
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    return peak / 1e6 if sys.platform == "darwin" else peak * 1024 / 1e6  # bytes; else KiB
 
 
 def bench_trial(
